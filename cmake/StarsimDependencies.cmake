@@ -1,0 +1,33 @@
+# All dependencies come from Debian 12 packages (see scripts/setup-debian.sh).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+find_package(OpenImageIO REQUIRED)   # needs openimageio-tools for its config to load
+find_package(OpenEXR REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CFITSIO REQUIRED IMPORTED_TARGET cfitsio)
+find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
+if(STARSIM_BUILD_TESTS)
+  find_package(Catch2 2 REQUIRED)
+  include(Catch)
+endif()
+
+# Adds a starsim library module: starsim_add_module(NAME SOURCES ... DEPS ...)
+# Headers live in <module>/include/starsim/<module>/, the target is starsim::<NAME>.
+function(starsim_add_module name)
+  cmake_parse_arguments(M "" "INCLUDE_DIR" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  if(NOT M_INCLUDE_DIR)
+    set(M_INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  endif()
+  add_library(starsim_${name} ${M_SOURCES})
+  add_library(starsim::${name} ALIAS starsim_${name})
+  set_target_properties(starsim_${name} PROPERTIES EXPORT_NAME ${name} OUTPUT_NAME starsim_${name})
+  target_include_directories(starsim_${name} PUBLIC
+    $<BUILD_INTERFACE:${M_INCLUDE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(starsim_${name} PUBLIC ${M_PUBLIC_DEPS} PRIVATE ${M_PRIVATE_DEPS})
+  set_property(GLOBAL APPEND PROPERTY STARSIM_MODULES starsim_${name})
+  set_property(GLOBAL APPEND PROPERTY STARSIM_INCLUDE_DIRS ${M_INCLUDE_DIR})
+endfunction()

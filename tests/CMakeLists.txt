@@ -1,0 +1,19 @@
+# One Catch2 (v2) executable per module; each TEST_CASE is its own ctest test.
+add_library(starsim_catch_main STATIC catch_main.cpp)
+target_link_libraries(starsim_catch_main PUBLIC Catch2::Catch2)
+
+# starsim_add_test(NAME SOURCES a.cpp b.cpp LIBS starsim::optics ...)
+function(starsim_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE starsim_catch_main ${T_LIBS})
+  target_compile_definitions(${name} PRIVATE
+    STARSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" STARSIM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES TIMEOUT 600)
+endfunction()
+
+foreach(_m core optics detector io analysis sim)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_m}/CMakeLists.txt)
+    add_subdirectory(${_m})
+  endif()
+endforeach()

@@ -43,10 +43,11 @@ class CounterRng {
   }
   // Uniform on the open interval (0, 1) from a 32-bit word.
   static double to_open01(std::uint32_t w) { return (double(w) + 0.5) * 0x1p-32; }
-  // Uniform on (0, 1) with 53-bit resolution from two words.
+  // Uniform on (0, 1) with 52-bit resolution from two words ((m + 1/2) 2^-52
+  // with m < 2^52 is exactly representable, so the result is never 0 or 1).
   static double to_open01(std::uint32_t hi, std::uint32_t lo) {
-    const std::uint64_t m = (std::uint64_t(hi) << 21) ^ (std::uint64_t(lo) >> 11);
-    return (double(m & ((std::uint64_t(1) << 53) - 1)) + 0.5) * 0x1p-53;
+    const std::uint64_t m = ((std::uint64_t(hi) << 32) | lo) >> 12;
+    return (double(m) + 0.5) * 0x1p-52;
   }
   double uniform() {
     if (have_ == 0) { buf_ = next(); have_ = 4; }

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# starsim set-up on Debian 12. Installs what is missing, builds, and then
+#   main : runs the main job on the embedded default scenario (output in out/)
+#   test : builds and runs the tests (Release, then an ASan+UBSan build)
+#   build: only installs and builds
+# Usage: bash scripts/dev.sh main|test|build
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(build-essential cmake pkg-config libeigen3-dev libopencv-dev libopenimageio-dev
+  openimageio-tools libopenexr-dev libtbb-dev catch2 libcfitsio-dev libtomlplusplus-dev
+  libcli11-dev nlohmann-json3-dev librandom123-dev python3 python3-numpy python3-astropy)
+
+install_missing() {
+  local missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if ((${#missing[@]})); then
+    echo "starsim: installing ${missing[*]}"
+    local sudo=""
+    [[ $(id -u) == 0 ]] || sudo="sudo"
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y --no-install-recommends "${missing[@]}"
+  fi
+}
+
+JOBS=${JOBS:-$(nproc)}
+build() {  # build DIR [cmake args...]
+  local dir=$1; shift
+  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+  cmake --build "$dir" -j"$JOBS"
+}
+
+cmd=${1:-main}
+install_missing
+case "$cmd" in
+  build) build build ;;
+  main)
+    build build -DSTARSIM_BUILD_TESTS=OFF -DSTARSIM_BUILD_BENCH=OFF
+    ./build/sim/cli/starsim render --out out/default
+    ;;
+  test)
+    build build
+    ctest --test-dir build --output-on-failure -j"$JOBS"
+    # Sanitizer build of the tests (benchmarks off; RelWithDebInfo keeps it fast).
+    cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTARSIM_SANITIZE=ON \
+      -DSTARSIM_BUILD_BENCH=OFF >/dev/null
+    cmake --build build-asan -j"$JOBS"
+    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+      ctest --test-dir build-asan --output-on-failure -j"$JOBS"
+    ;;
+  *) echo "usage: bash scripts/dev.sh main|test|build" >&2; exit 2 ;;
+esac

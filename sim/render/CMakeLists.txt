@@ -1,0 +1,2 @@
+starsim_add_module(render SOURCES src/scene.cpp src/render_job.cpp
+  PUBLIC_DEPS starsim::scene starsim::io TBB::tbb)

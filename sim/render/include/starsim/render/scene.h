@@ -1,0 +1,56 @@
+#pragma once
+// Scene: a scenario resolved into what the renderer needs: star positions in
+// pixels, electrons per exposure, the PSF at each star's field angle, and the
+// detector. Immutable; rendering any window is a pure function of
+// (scene, window, seed, frame).
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "starsim/core/image.h"
+#include "starsim/detector/detector.h"
+#include "starsim/optics/camera.h"
+#include "starsim/optics/psf.h"
+#include "starsim/scene/scenario.h"
+
+namespace starsim::render {
+
+struct StarInstance {
+  int id = 0;
+  double x_px = 0, y_px = 0;                   // true position (light centroid), 0-based pixels
+  double field_x_deg = 0, field_y_deg = 0;     // direction (camera model)
+  double electrons = 0;                        // photo-electrons per exposure, 100% fill factor
+  std::optional<double> magnitude;
+  optics::PsfPtr psf;
+};
+
+// Adds electrons * (PSF integrated over each pixel's photosensitive area) to
+// the window image `img` for a star at (x, y): exact pixel integration of
+// issue 2 / physics.md section 4. The star's window is the square of
+// half-size min(psf.radius(flux_eps), max_radius_px) around it.
+void add_star(ImageD& img, const optics::Psf& psf, double x_px, double y_px, double electrons,
+              const optics::PixelAperture& aperture, const scene::RenderSettings& settings);
+
+class Scene {
+ public:
+  explicit Scene(const scene::Scenario& scenario);
+  const scene::Scenario& scenario() const { return s_; }
+  const optics::Camera& camera() const { return camera_; }
+  const detector::Detector& detector() const { return detector_; }
+  const std::vector<StarInstance>& stars() const { return stars_; }
+  Window frame() const { return detector_.frame(); }
+
+  // Expected photo-electrons per pixel (fill factor applied, before PRNU) on `w`.
+  ImageD expected_electrons(const Window& w) const;
+  // The noisy DN frame `frame` on window w (full frame by default).
+  ImageF render(std::uint32_t frame, std::uint64_t seed, const Window& w) const;
+  ImageF render(std::uint32_t frame, std::uint64_t seed) const { return render(frame, seed, this->frame()); }
+
+ private:
+  scene::Scenario s_;
+  optics::Camera camera_;
+  detector::Detector detector_;
+  std::vector<StarInstance> stars_;
+};
+
+}  // namespace starsim::render

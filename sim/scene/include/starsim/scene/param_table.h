@@ -1,0 +1,78 @@
+#pragma once
+// ParamTable: typed, range-checked access to one TOML table of a scenario,
+// pbrt-v4 style: every key a model reads is marked used; check_unused() then
+// reports any key nobody read (a misspelling) with its file and line, and
+// suggests the nearest known key. All errors are starsim::InputError with a
+// one-line message "FILE:LINE: key 'a.b': reason".
+#include <toml++/toml.h>
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace starsim::scene {
+
+class ParamTable {
+ public:
+  // `file` is the name used in messages; `root` must outlive the ParamTable.
+  ParamTable(const toml::table& root, std::string file);
+
+  bool has(const std::string& key) const;
+
+  double get_double(const std::string& key, double def) const;
+  std::optional<double> opt_double(const std::string& key) const;
+  long long get_int(const std::string& key, long long def) const;
+  std::optional<long long> opt_int(const std::string& key) const;
+  bool get_bool(const std::string& key, bool def) const;
+  std::string get_string(const std::string& key, const std::string& def) const;
+  std::optional<std::string> opt_string(const std::string& key) const;
+  // Numeric array (integers accepted); `size` > 0 requires exactly that length.
+  std::optional<std::vector<double>> opt_doubles(const std::string& key, std::size_t size = 0) const;
+  // Array of two-number arrays, e.g. [[400, 0.3], [500, 0.6]].
+  std::optional<std::vector<std::pair<double, double>>> opt_pairs(const std::string& key) const;
+  std::optional<std::vector<std::string>> opt_strings(const std::string& key) const;
+  // String that must be one of `choices`.
+  std::string get_choice(const std::string& key, const std::string& def,
+                         const std::vector<std::string>& choices) const;
+
+  // Sub-table (empty table if absent, so defaults apply).
+  ParamTable sub(const std::string& key) const;
+  bool has_table(const std::string& key) const;
+  // Array of tables ([[key]] entries).
+  std::vector<ParamTable> tables(const std::string& key) const;
+
+  // Throws InputError about `key` in this table (line of the key if present,
+  // else of the table).
+  [[noreturn]] void fail(const std::string& key, const std::string& reason) const;
+  // Full dotted name of `key` in this table, e.g. "detector.read_noise_e".
+  std::string qualified(const std::string& key) const;
+  const std::string& file() const { return ctx_->file; }
+
+  // Reports the first key in the whole document that no one read.
+  void check_unused() const;
+
+ private:
+  struct Context {
+    std::string file;
+    std::set<const toml::node*> used;
+    std::map<const toml::table*, std::set<std::string>> known;  // keys asked for, per table
+  };
+  ParamTable(const toml::table* t, std::string path, std::shared_ptr<Context> ctx)
+      : tbl_(t), path_(std::move(path)), ctx_(std::move(ctx)) {}
+  const toml::node* lookup(const std::string& key) const;  // marks used
+  std::size_t line_of(const std::string& key) const;
+  void check_table(const toml::table& t, const std::string& path) const;
+
+  const toml::table* tbl_;
+  std::string path_;
+  std::shared_ptr<Context> ctx_;
+  static const toml::table empty_;
+};
+
+// Parses TOML text; syntax errors become InputError "FILE:LINE: reason".
+toml::table parse_toml(const std::string& text, const std::string& file);
+
+}  // namespace starsim::scene

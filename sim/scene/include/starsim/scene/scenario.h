@@ -1,0 +1,91 @@
+#pragma once
+// Scenario: everything a run needs, as plain structs in SI / pixel units,
+// built once from a TOML file (units in the key names, e.g. pixel_pitch_um,
+// converted here) and validated with file/line messages. Nothing below sim
+// knows about TOML. The key reference is README.md, section "Scenario format".
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "starsim/core/image.h"
+#include "starsim/detector/detector.h"
+#include "starsim/optics/airy.h"
+#include "starsim/optics/camera.h"
+#include "starsim/optics/defocus.h"
+#include "starsim/optics/field.h"
+#include "starsim/optics/gaussian.h"
+#include "starsim/optics/photometry.h"
+#include "starsim/optics/polychromatic.h"
+#include "starsim/optics/psf.h"
+#include "starsim/optics/tabulated.h"
+
+namespace starsim::scene {
+
+enum class PsfModel { Gaussian, Airy, Defocus, Polychromatic, Tabulated };
+
+// One PSF description ([psf] or a star's [star.psf]).
+struct PsfSpec {
+  PsfModel model = PsfModel::Gaussian;
+  optics::GaussianParams gaussian;        // gaussian, and the core of defocus = gaussian
+  optics::AiryParams airy;                // airy, defocus with airy core, polychromatic
+  bool defocus_airy_core = false;         // defocus: core = "airy"
+  optics::DefocusParams defocus;          // defocus, and optional blur of polychromatic
+  optics::PolychromaticParams polychromatic;
+  std::shared_ptr<const ImageD> table;    // tabulated: the loaded samples
+  optics::TabulatedParams tabulated;
+  std::string table_file;                 // tabulated: where the samples came from
+  bool field_dependent = false;           // [psf.field] given (circular gaussian only)
+  optics::FieldPsfParams field;
+  optics::QuadratureParams quadrature;    // accuracy knob (numeric models)
+  int table_samples_per_scale = 0;        // accuracy knob; 0 = the model's default
+};
+
+struct StarSpec {
+  int id = 0;
+  // Position: pixel coordinates, or field angles projected through the camera.
+  std::optional<double> x_px, y_px, field_x_deg, field_y_deg;
+  // Brightness: visual magnitude through the photometry, or electrons directly
+  // (photo-electrons per exposure on a 100% fill-factor pixel).
+  std::optional<double> magnitude, electrons;
+  std::optional<PsfSpec> psf;  // overrides the scenario's [psf]
+};
+
+struct RenderSettings {
+  double flux_eps = 1e-9;        // window: flux outside the star window at most this (PSF radius hint)
+  int max_radius_px = 64;        // window: half-size cap, px
+};
+
+struct OutputSettings {
+  std::vector<std::string> formats{"exr", "png", "fits"};
+  bool electrons_channel = true;  // EXR: add the noise-free expected electrons channel
+};
+
+struct Scenario {
+  std::string file = "<default>";  // for messages
+  std::string text;                // the TOML text (stored in outputs)
+  double exposure_s = 0.1;
+  int frames = 1;
+  std::uint64_t seed = 1;
+  optics::CameraParams camera;
+  optics::PhotometryParams photometry;
+  PsfSpec psf;
+  detector::DetectorParams detector;
+  RenderSettings render;
+  OutputSettings output;
+  std::vector<StarSpec> stars;
+};
+
+// Parses and validates a scenario. InputError "FILE:LINE: key 'k': reason".
+Scenario load_scenario(const std::string& path);
+Scenario parse_scenario(const std::string& text, const std::string& file_name,
+                        const std::string& base_dir = ".");
+// The embedded default scenario (scenarios/default.toml, compiled in).
+Scenario default_scenario();
+const std::string& default_scenario_text();
+
+// Builds the PSF of a star at field angles (fx, fy) deg.
+optics::PsfPtr build_psf(const PsfSpec& spec, double field_x_deg, double field_y_deg);
+
+}  // namespace starsim::scene

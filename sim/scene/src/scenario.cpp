@@ -291,6 +291,13 @@ StarSpec load_star(const ParamTable& t, int id, const Scenario& s, const std::st
 Scenario parse_scenario(const std::string& text, const std::string& file_name, const std::string& base_dir) {
   const toml::table root = parse_toml(text, file_name);
   const ParamTable t(root, file_name);
+  Scenario s = parse_scenario_tables(t, text, file_name, base_dir);
+  t.check_unused();
+  return s;
+}
+
+Scenario parse_scenario_tables(const ParamTable& t, const std::string& text, const std::string& file_name,
+                               const std::string& base_dir) {
   Scenario s;
   s.file = file_name;
   s.text = text;
@@ -338,7 +345,6 @@ Scenario parse_scenario(const std::string& text, const std::string& file_name, c
        << bytes / 1e9 << " GB, more than half of this machine's " << phys / 1e9 << " GB";
     t.sub("camera").fail("width_px", os.str());
   }
-  t.check_unused();
   return s;
 }
 

@@ -81,6 +81,13 @@ struct Scenario {
 Scenario load_scenario(const std::string& path);
 Scenario parse_scenario(const std::string& text, const std::string& file_name,
                         const std::string& base_dir = ".");
+// Everything parse_scenario does except the final root.check_unused(), for
+// drivers that read further sections ([microstep], ...) from the same document
+// and then call root.check_unused() themselves.
+class ParamTable;
+Scenario parse_scenario_tables(const ParamTable& root, const std::string& text, const std::string& file_name,
+                               const std::string& base_dir = ".");
+
 // The embedded default scenario (scenarios/default.toml, compiled in).
 Scenario default_scenario();
 const std::string& default_scenario_text();

@@ -1,0 +1,131 @@
+// Scenario loading: every key reaches its model, and bad input gives one-line
+// errors naming file, line, key and reason.
+#include <catch2/catch.hpp>
+
+#include <string>
+
+#include "starsim/core/error.h"
+#include "starsim/scene/scenario.h"
+
+using namespace starsim;
+using Catch::Matchers::Contains;
+
+namespace {
+
+const std::string kBase = R"([camera]
+width_px = 64
+height_px = 48
+fov_x_deg = 5
+pixel_pitch_um = 5.5
+)";
+
+std::string error_of(const std::string& text) {
+  try {
+    scene::parse_scenario(text, "bad.toml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("The embedded default scenario loads and has stars of several PSF models", "[scenario]") {
+  const auto s = scene::default_scenario();
+  CHECK(s.stars.size() >= 5);
+  CHECK(s.detector.adc.adc_bits == 12);
+  int overrides = 0;
+  for (const auto& st : s.stars) overrides += st.psf.has_value();
+  CHECK(overrides >= 4);
+  CHECK(s.text == scene::default_scenario_text());
+}
+
+TEST_CASE("Scenario keys are converted to SI and pixel units once at load", "[scenario]") {
+  const auto s = scene::parse_scenario(R"([scene]
+exposure_s = 0.25
+frames = 3
+seed = 5
+[camera]
+width_px = 100
+height_px = 80
+focal_length_mm = 50
+pixel_pitch_um = 5
+[photometry]
+aperture_mm = 20
+[psf]
+model = "defocus"
+core = "airy"
+wavelength_nm = 700
+defocus_um = 25
+[detector]
+fill_x = 0.8
+placement = "insensitive_left"
+adc_bits = 8
+gain_e_per_dn = 2
+[[star]]
+x_px = 10
+y_px = 20
+electrons = 1000
+)", "ok.toml");
+  CHECK(s.exposure_s == 0.25);
+  CHECK(s.frames == 3);
+  CHECK(s.seed == 5);
+  CHECK(*s.camera.focal_length_m == Approx(0.05));
+  CHECK(*s.camera.pixel_pitch_m == Approx(5e-6));
+  CHECK(s.photometry.aperture_m == Approx(0.02));
+  CHECK(s.psf.model == scene::PsfModel::Defocus);
+  CHECK(s.psf.defocus_airy_core);
+  CHECK(s.psf.airy.wavelength_m == Approx(700e-9));
+  // blur disc d = dz / N = 25 um / (50/20) = 10 um = 2 px
+  CHECK(s.psf.defocus.blur_diameter_px == Approx(2.0));
+  CHECK(s.detector.response.fill_x == 0.8);
+  CHECK(s.detector.adc.adc_bits == 8);
+  CHECK(s.detector.sensor.width_px == 100);
+}
+
+TEST_CASE("Malformed TOML is reported with file and line", "[scenario][bad-input]") {
+  CHECK_THAT(error_of("[scene]\nframes = [1,\n"), Contains("bad.toml:") && Contains("malformed TOML"));
+}
+
+TEST_CASE("An unknown or misspelt key is reported with its line and the nearest known key",
+          "[scenario][bad-input]") {
+  const std::string e = error_of(kBase + "[psf]\nsigmaa_px = 1.0\n");
+  CHECK_THAT(e, Contains("bad.toml:7") && Contains("'psf.sigmaa_px'") && Contains("unknown key") &&
+                    Contains("did you mean 'sigma_px'"));
+  CHECK_THAT(error_of(kBase + "[detectr]\nadc_bits = 8\n"), Contains("'detectr'") && Contains("unknown key"));
+  CHECK_THAT(error_of(kBase + "[[star]]\nx_px = 1\ny_px = 2\nelectrons = 5\nmagnitdue = 3\n"),
+             Contains("'star[0].magnitdue'") && Contains("did you mean 'magnitude'"));
+}
+
+TEST_CASE("A value of the wrong type names the key and the types", "[scenario][bad-input]") {
+  CHECK_THAT(error_of(kBase + "[psf]\nsigma_px = \"wide\"\n"),
+             Contains("bad.toml:7") && Contains("'psf.sigma_px'") && Contains("expected a number, got a string"));
+  CHECK_THAT(error_of(kBase + "[detector]\nadc_bits = 8.5\n"), Contains("'detector.adc_bits'") && Contains("integer"));
+}
+
+TEST_CASE("Out-of-range values are rejected with the key and the reason", "[scenario][bad-input]") {
+  CHECK_THAT(error_of(kBase + "[psf]\nsigma_px = -1.0\n"), Contains("bad.toml:7") && Contains("'psf.sigma_px'"));
+  CHECK_THAT(error_of(kBase + "[detector]\nfill_x = 1.5\n"), Contains("'detector.fill_x'"));
+  CHECK_THAT(error_of(kBase + "[detector]\nfill_y = 0\n"), Contains("'detector.fill_y'"));
+  CHECK_THAT(error_of(kBase + "[detector]\nadc_bits = 17\n"), Contains("'detector.adc_bits'") && Contains("1..16"));
+  CHECK_THAT(error_of(kBase + "[detector]\nadc_bits = 0\n"), Contains("'detector.adc_bits'"));
+  CHECK_THAT(error_of(kBase + "[detector]\nread_noise_e = -2\n"), Contains("'detector.read_noise_e'"));
+  CHECK_THAT(error_of(kBase + "[scene]\nframes = 0\n"), Contains("'scene.frames'"));
+  CHECK_THAT(error_of(kBase + "[psf]\nmodel = \"lorentz\"\n"), Contains("'psf.model'") && Contains("gaussian"));
+  CHECK_THAT(error_of(kBase + "[[star]]\nx_px = 3\nelectrons = 1\n"), Contains("'star[0].") && Contains("y_px"));
+}
+
+TEST_CASE("A frame too large for this machine's memory is rejected before anything is allocated",
+          "[scenario][bad-input]") {
+  CHECK_THAT(error_of("[camera]\nwidth_px = 65536\nheight_px = 65536\nfov_x_deg = 10\n"),
+             Contains("'camera.width_px'") && Contains("GB"));
+  CHECK_THAT(error_of("[camera]\nwidth_px = 100000\nheight_px = 10\nfov_x_deg = 10\n"),
+             Contains("'camera.width_px'") && Contains("1..65536"));
+}
+
+TEST_CASE("A missing scenario or PSF file is reported with its path", "[scenario][bad-input]") {
+  CHECK_THROWS_WITH(scene::load_scenario("/nonexistent/s.toml"),
+                    Contains("/nonexistent/s.toml") && Contains("cannot open"));
+  CHECK_THAT(error_of(kBase + "[psf]\nmodel = \"tabulated\"\nfile = \"/nonexistent/psf.fits\"\n"),
+             Contains("'psf.file'") && Contains("/nonexistent/psf.fits"));
+}

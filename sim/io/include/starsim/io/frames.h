@@ -1,0 +1,46 @@
+#pragma once
+// Reading frames by file type, e.g. real camera frames for analysis, and
+// listing a folder of frames. Supported extensions (case-insensitive):
+//   .fits .fit .fts .fz -> CFITSIO (fits.h)   .png -> png.h
+//   .exr                -> exr.h              .tif .tiff -> OpenImageIO
+// Any other extension is an InputError naming the file and the list above.
+#include <filesystem>
+#include <span>
+#include <vector>
+
+#include "starsim/io/frame.h"
+
+namespace starsim::io {
+
+enum class FrameFormat { Fits, Png, Tiff, Exr };
+
+// Format from the extension; InputError for an unknown extension.
+FrameFormat frame_format(const std::filesystem::path& path);
+bool is_frame_file(const std::filesystem::path& path);  // known extension?
+
+// Generic OpenImageIO reader (PNG, TIFF, EXR, ...; never FITS, which Debian's
+// OIIO 2.4 reads wrongly). Integer samples are returned as their raw values
+// (not normalised to [0, 1]); 32-bit integers above 2^24 lose precision in
+// float. Main image: channel "Y", or the only channel, or channel 0 of
+// grey+alpha; colour images are an InputError. Metadata from "starsim:*"
+// attributes; exposure_s falls back to the standard "ExposureTime" tag.
+FrameFile read_with_oiio(const std::filesystem::path& path);
+
+// Reads any supported frame by extension.
+FrameFile read_frame_file(const std::filesystem::path& path);
+ImageF read_frame(const std::filesystem::path& path);
+
+// Writes by extension (.exr, .png, .fits/.fit/.fts); extra channels only
+// for EXR (std::invalid_argument otherwise). TIFF writing is not offered.
+void write_frame(const std::filesystem::path& path, const ImageF& image, const FrameMeta& meta,
+                 std::span<const Channel> extra = {});
+
+// The frame files (known extension, regular file, not hidden) directly in
+// `folder`, in natural order: digit runs compare by value, so frame_2 comes
+// before frame_10. InputError if the folder does not exist.
+std::vector<std::filesystem::path> list_frames(const std::filesystem::path& folder);
+
+// Natural-order "less" used by list_frames (on file names).
+bool natural_less(const std::string& a, const std::string& b);
+
+}  // namespace starsim::io

@@ -1,0 +1,150 @@
+#include "common.h"
+
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <ctime>
+
+#include "starsim/core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace starsim::io::detail {
+
+void fail(const fs::path& p, const std::string& reason) {
+  std::string msg = p.string() + ": " + reason;
+  while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();
+  for (std::size_t i = 0; (i = msg.find('\n', i)) != std::string::npos;) msg.replace(i, 1, "; ");  // one line
+  throw InputError(msg);
+}
+
+std::string format_double(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+namespace {
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  return s;
+}
+template <class T>
+bool parse_whole(std::string_view s, T& out) {
+  s = trim(s);
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  if (s.empty()) return false;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), out);
+  return r.ec == std::errc() && r.ptr == s.data() + s.size();
+}
+}  // namespace
+
+bool parse_double(std::string_view s, double& out) { return parse_whole(s, out); }
+bool parse_int64(std::string_view s, long long& out) { return parse_whole(s, out); }
+bool parse_uint64(std::string_view s, unsigned long long& out) { return parse_whole(s, out); }
+
+std::string now_utc() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
+  return buf;
+}
+
+std::string date_or_now(const FrameMeta& meta) { return meta.date_utc.empty() ? now_utc() : meta.date_utc; }
+
+std::string creator() { return std::string("starsim ") + STARSIM_VERSION; }
+
+void check_adc_bits(const fs::path& p, int adc_bits) {
+  if (adc_bits < 0 || adc_bits > 16)
+    fail(p, "adc_bits = " + std::to_string(adc_bits) + " is outside 0..16 (0 = float data)");
+}
+
+void check_dn_integers(const fs::path& p, const ImageF& img, int adc_bits) {
+  const double max = std::ldexp(1.0, adc_bits) - 1.0;
+  for (int y = 0; y < img.height(); ++y) {
+    const float* r = img.row(y);
+    for (int x = 0; x < img.width(); ++x) {
+      const float v = r[x];
+      if (!(v >= 0.0f && v <= max && v == std::nearbyint(v)))
+        fail(p, "pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") = " + format_double(v) +
+                    " is not an integer DN in [0, " + format_double(max) + "] for adc_bits = " +
+                    std::to_string(adc_bits));
+    }
+  }
+}
+
+std::vector<std::pair<std::string, std::string>> meta_to_attributes(const FrameMeta& m) {
+  std::vector<std::pair<std::string, std::string>> a;
+  auto num = [&](const char* k, const std::optional<double>& v) {
+    if (v) a.emplace_back(k, format_double(*v));
+  };
+  num("starsim:exposure_s", m.exposure_s);
+  num("starsim:gain_e_per_dn", m.gain_e_per_dn);
+  num("starsim:read_noise_e", m.read_noise_e);
+  num("starsim:saturate_dn", m.saturate_dn);
+  a.emplace_back("starsim:adc_bits", std::to_string(m.adc_bits));
+  a.emplace_back("starsim:bunit", m.bunit);
+  if (m.seed) a.emplace_back("starsim:seed", std::to_string(*m.seed));
+  if (m.frame) a.emplace_back("starsim:frame", std::to_string(*m.frame));
+  if (!m.scenario.empty()) a.emplace_back("starsim:scenario", m.scenario);
+  a.emplace_back("starsim:date", date_or_now(m));
+  a.emplace_back("starsim:convention", kPixelConvention);
+  a.emplace_back("starsim:creator", creator());
+  for (const auto& [k, v] : m.extras) a.emplace_back("starsim:extra:" + k, v);
+  return a;
+}
+
+FrameMeta meta_from_attributes(const fs::path& p, const std::map<std::string, std::string>& attrs) {
+  FrameMeta m;
+  auto bad = [&](const std::string& k, const std::string& v) {
+    fail(p, "attribute '" + k + "': '" + v + "' is not a valid number");
+  };
+  for (const auto& [k, v] : attrs) {
+    if (k.rfind("starsim:", 0) != 0) continue;
+    const std::string key = k.substr(8);
+    double d = 0;
+    long long i = 0;
+    unsigned long long u = 0;
+    if (key == "exposure_s" || key == "gain_e_per_dn" || key == "read_noise_e" || key == "saturate_dn") {
+      if (!parse_double(v, d)) bad(k, v);
+      (key == "exposure_s" ? m.exposure_s : key == "gain_e_per_dn" ? m.gain_e_per_dn
+       : key == "read_noise_e" ? m.read_noise_e : m.saturate_dn) = d;
+    } else if (key == "adc_bits") {
+      if (!parse_int64(v, i) || i < 0 || i > 16) bad(k, v);
+      m.adc_bits = int(i);
+    } else if (key == "bunit") {
+      m.bunit = v;
+    } else if (key == "seed") {
+      if (!parse_uint64(v, u)) bad(k, v);
+      m.seed = u;
+    } else if (key == "frame") {
+      if (!parse_int64(v, i)) bad(k, v);
+      m.frame = i;
+    } else if (key == "scenario") {
+      m.scenario = v;
+    } else if (key == "date") {
+      m.date_utc = v;
+    } else if (key.rfind("extra:", 0) == 0) {
+      m.extras[key.substr(6)] = v;
+    }
+  }
+  return m;
+}
+
+std::string lower_extension(const fs::path& p) {
+  std::string e = p.extension().string();
+  for (auto& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+void require_readable_file(const fs::path& p) {
+  std::error_code ec;
+  const auto st = fs::status(p, ec);
+  if (!fs::exists(st)) fail(p, "cannot read: file does not exist");
+  if (fs::is_directory(st)) fail(p, "cannot read: it is a folder, not a file");
+}
+
+}  // namespace starsim::io::detail

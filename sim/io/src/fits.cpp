@@ -1,0 +1,385 @@
+// FITS frames through CFITSIO. Layout and keywords: see fits.h.
+#include "starsim/io/fits.h"
+
+#include <fitsio.h>
+
+#include <cctype>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include "common.h"
+#include "starsim/io/output_dir.h"
+
+namespace fs = std::filesystem;
+
+namespace starsim::io {
+namespace {
+
+using detail::fail;
+
+constexpr std::size_t kHistoryText = 72;  // text columns 9..80 of a HISTORY card
+constexpr const char* kScn = "SCN ";      // first card of a scenario line
+constexpr const char* kScnMore = "SCN+";  // continuation card
+
+// CFITSIO status -> one-line reason (clears CFITSIO's message stack).
+std::string fits_reason(int status) {
+  char text[FLEN_STATUS] = {};
+  fits_get_errstatus(status, text);
+  std::string first;
+  char msg[FLEN_ERRMSG];
+  while (fits_read_errmsg(msg)) {  // oldest first; keep the first detailed one
+    if (first.empty()) first = msg;
+  }
+  std::string r = "CFITSIO error " + std::to_string(status) + ": " + text;
+  if (!first.empty() && first != text) r += " (" + first + ")";
+  for (auto& c : r)
+    if (c == '\n') c = ' ';
+  return r;
+}
+
+// Bytes outside printable ASCII and '%' as %XX.
+std::string percent_encode(std::string_view s) {
+  static const char* hex = "0123456789ABCDEF";
+  std::string out;
+  for (unsigned char c : s) {
+    if (c < 32 || c > 126 || c == '%') {
+      out += '%';
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    } else {
+      out += char(c);
+    }
+  }
+  return out;
+}
+
+std::string percent_decode(std::string_view s) {
+  auto val = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    return -1;
+  };
+  std::string out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '%' && i + 2 < s.size() && val(s[i + 1]) >= 0 && val(s[i + 2]) >= 0) {
+      out += char(val(s[i + 1]) * 16 + val(s[i + 2]));
+      i += 2;
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
+
+// A numeric card with the shortest exact decimal form of v.
+void write_number(fitsfile* f, const char* key, double v, const char* comment, int* status) {
+  std::string val = detail::format_double(v);
+  for (auto& c : val) c = char(std::toupper(static_cast<unsigned char>(c)));  // FITS exponent is 'E'
+  if (val.find_first_of(".EN") == std::string::npos) val += ".0";              // keep it a real number
+  char card[FLEN_CARD];
+  std::snprintf(card, sizeof card, "%-8.8s= %20s / %s", key, val.c_str(), comment);
+  fits_write_record(f, card, status);
+}
+
+void write_string(fitsfile* f, const char* key, const std::string& v, const char* comment, int* status) {
+  if (v.size() <= 68) fits_write_key(f, TSTRING, key, const_cast<char*>(v.c_str()), comment, status);
+  else fits_write_key_longstr(f, key, v.c_str(), comment, status);
+}
+
+// The card "HIERARCH STARSIM key = 'value'"; InputError if it cannot be one card.
+std::string extra_card(const fs::path& p, const std::string& key, const std::string& value) {
+  for (unsigned char c : key)
+    if (!(std::isalnum(c) || c == '_' || c == '-' || c == '.'))
+      fail(p, "extra key '" + key + "': FITS allows only letters, digits, '_', '-', '.'");
+  std::string v;
+  for (char c : percent_encode(value)) {
+    v += c;
+    if (c == '\'') v += '\'';
+  }
+  const std::string card = "HIERARCH STARSIM " + key + " = '" + v + "'";
+  if (card.size() > 80)
+    fail(p, "extra '" + key + "': key and value too long for one FITS card (" + std::to_string(card.size()) +
+                " > 80 characters)");
+  return card;
+}
+
+// The text of a FITS string value starting at the first quote ('' is a quote).
+std::string quoted_value(std::string_view v) {
+  const std::size_t q = v.find('\'');
+  std::string out;
+  if (q == std::string_view::npos) return out;
+  for (std::size_t i = q + 1; i < v.size(); ++i) {
+    if (v[i] == '\'') {
+      if (i + 1 < v.size() && v[i + 1] == '\'') {
+        out += '\'';
+        ++i;
+        continue;
+      }
+      break;
+    }
+    out += v[i];
+  }
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+
+std::string unquote(const std::string& v) {
+  if (v.size() < 2 || v.front() != '\'') return v;
+  std::string out;
+  for (std::size_t i = 1; i + 1 < v.size(); ++i) {
+    out += v[i];
+    if (v[i] == '\'' && v[i + 1] == '\'') ++i;
+  }
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> encode_scenario_cards(const std::string& scenario) {
+  std::vector<std::string> cards;
+  if (scenario.empty()) return cards;
+  const std::size_t payload = kHistoryText - 4 - 2;  // room to turn a final ' ' into "%20"
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t nl = scenario.find('\n', start);
+    const std::string enc = percent_encode(scenario.substr(start, nl == std::string::npos ? nl : nl - start));
+    std::size_t i = 0;
+    bool first = true;
+    do {
+      std::size_t len = std::min(payload, enc.size() - i);
+      // Never cut a %XX escape.
+      if (i + len < enc.size()) {
+        if (len >= 1 && enc[i + len - 1] == '%') len -= 1;
+        else if (len >= 2 && enc[i + len - 2] == '%') len -= 2;
+      }
+      std::string piece = enc.substr(i, len);
+      if (!piece.empty() && piece.back() == ' ') piece.replace(piece.size() - 1, 1, "%20");
+      cards.push_back((first ? kScn : kScnMore) + piece);
+      first = false;
+      i += len;
+    } while (i < enc.size());
+    if (nl == std::string::npos) break;
+    start = nl + 1;
+  }
+  return cards;
+}
+
+std::string decode_scenario_cards(const std::vector<std::string>& cards) {
+  std::string out;
+  bool any = false;
+  for (const auto& c : cards) {
+    const bool more = c.rfind(kScnMore, 0) == 0;
+    const bool line = c == "SCN" || c.rfind(kScn, 0) == 0;
+    if (!more && !line) continue;
+    if (line && any) out += '\n';
+    out += percent_decode(c.size() > 4 ? std::string_view(c).substr(4) : std::string_view());
+    any = true;
+  }
+  return out;
+}
+
+void write_fits(const fs::path& path, const ImageF& image, const FrameMeta& meta) {
+  detail::check_adc_bits(path, meta.adc_bits);
+  if (meta.adc_bits > 0) detail::check_dn_integers(path, image, meta.adc_bits);
+  const std::size_t n = image.size();
+  const std::string date = detail::date_or_now(meta);
+
+  for (const auto& [k, v] : meta.extras) extra_card(path, k, v);  // refuse bad extras before writing
+
+  write_atomic(path, [&](const fs::path& tmp) {
+    fitsfile* f = nullptr;
+    int status = 0;
+    if (fits_create_diskfile(&f, tmp.c_str(), &status)) fail(path, "cannot write: " + fits_reason(status));
+    struct Closer {  // closes the file if an exception leaves early
+      fitsfile*& f;
+      ~Closer() {
+        int s = 0;
+        if (f) fits_close_file(f, &s);
+        fits_clear_errmsg();
+      }
+    } closer{f};
+    long naxes[2] = {image.width(), image.height()};
+    // FITS stores NAXIS1 (x) fastest, rows from the first: exactly Image's row-major layout.
+    if (meta.adc_bits == 0) {
+      std::vector<float> b(image.data(), image.data() + n);  // CFITSIO takes a non-const buffer
+      fits_create_img(f, FLOAT_IMG, 2, naxes, &status);
+      fits_write_img(f, TFLOAT, 1, LONGLONG(n), b.data(), &status);
+    } else if (meta.adc_bits <= 8) {
+      std::vector<unsigned char> b(image.data(), image.data() + n);
+      fits_create_img(f, BYTE_IMG, 2, naxes, &status);
+      fits_write_img(f, TBYTE, 1, LONGLONG(n), b.data(), &status);
+    } else {
+      std::vector<unsigned short> b(image.data(), image.data() + n);
+      fits_create_img(f, USHORT_IMG, 2, naxes, &status);  // BITPIX 16, BZERO 32768
+      fits_write_img(f, TUSHORT, 1, LONGLONG(n), b.data(), &status);
+    }
+    if (meta.exposure_s) write_number(f, "EXPTIME", *meta.exposure_s, "[s] exposure time", &status);
+    if (meta.gain_e_per_dn) write_number(f, "GAIN", *meta.gain_e_per_dn, "[e-/ADU] conversion gain", &status);
+    if (meta.read_noise_e) write_number(f, "RDNOISE", *meta.read_noise_e, "[e-] read noise", &status);
+    if (meta.saturate_dn) write_number(f, "SATURATE", *meta.saturate_dn, "[ADU] saturation level", &status);
+    write_string(f, "BUNIT", meta.bunit, "unit of the pixel values", &status);
+    int bits = meta.adc_bits;
+    fits_write_key(f, TINT, "ADCBITS", &bits, "ADC resolution [bit]; 0 = float data", &status);
+    if (meta.seed) {
+      unsigned long long s = *meta.seed;
+      fits_write_key(f, TULONGLONG, "SEED", &s, "simulation seed", &status);
+    }
+    if (meta.frame) {
+      long long fr = *meta.frame;
+      fits_write_key(f, TLONGLONG, "FRAME", &fr, "frame index in the run", &status);
+    }
+    if (image.origin_x() != 0 || image.origin_y() != 0) {
+      int ox = image.origin_x(), oy = image.origin_y();
+      fits_write_key(f, TINT, "XORIGIN", &ox, "0-based full-frame column of pixel (0,0)", &status);
+      fits_write_key(f, TINT, "YORIGIN", &oy, "0-based full-frame row of pixel (0,0)", &status);
+    }
+    write_string(f, "DATE", date, "UTC date of file creation", &status);
+    write_string(f, "CREATOR", detail::creator(), "program that wrote this file", &status);
+    write_string(f, "PIXCONV", kPixelConvention, "pixel convention", &status);
+    fits_write_comment(f, "Image row y=0 is the first FITS row: FITS pixel (x+1, y+1) = image(x, y).", &status);
+    for (const auto& [k, v] : meta.extras) fits_write_record(f, extra_card(path, k, v).c_str(), &status);
+    const auto cards = encode_scenario_cards(meta.scenario);
+    if (!cards.empty()) {
+      fits_write_comment(f, "Scenario TOML follows as HISTORY cards: 'SCN ' starts a line, 'SCN+'", &status);
+      fits_write_comment(f, "continues it; %XX is the byte XX (hex).", &status);
+      for (const auto& c : cards) fits_write_history(f, c.c_str(), &status);
+    }
+    if (status) fail(path, "cannot write: " + fits_reason(status));
+    fitsfile* done = f;
+    f = nullptr;
+    if (fits_close_file(done, &status)) fail(path, "cannot write: " + fits_reason(status));
+  });
+}
+
+FrameFile read_fits(const fs::path& path) {
+  detail::require_readable_file(path);
+  fitsfile* f = nullptr;
+  int status = 0;
+  if (fits_open_diskfile(&f, path.c_str(), READONLY, &status)) fail(path, "cannot read: " + fits_reason(status));
+  struct Closer {
+    fitsfile* f;
+    ~Closer() {
+      int s = 0;
+      fits_close_file(f, &s);
+      fits_clear_errmsg();
+    }
+  } closer{f};
+  auto check = [&](const char* what) {
+    if (status) fail(path, std::string("cannot read ") + what + ": " + fits_reason(status));
+  };
+
+  // First image HDU holding data.
+  int naxis = 0;
+  while (true) {
+    int type = 0;
+    fits_get_hdu_type(f, &type, &status);
+    check("header");
+    if (type == IMAGE_HDU) {
+      fits_get_img_dim(f, &naxis, &status);
+      check("header");
+      if (naxis > 0) break;
+    }
+    if (fits_movrel_hdu(f, 1, nullptr, &status) == END_OF_FILE) {
+      status = 0;
+      fits_clear_errmsg();
+      fail(path, "cannot read: no image data in any HDU");
+    }
+    check("header");
+  }
+  long naxes[3] = {0, 0, 1};
+  if (naxis > 3) fail(path, "cannot read: NAXIS = " + std::to_string(naxis) + "; a 2-D image is needed");
+  fits_get_img_size(f, naxis, naxes, &status);
+  check("header");
+  if (naxis == 1 || naxes[2] != 1)
+    fail(path, "cannot read: image of " + std::to_string(naxis) + " axes; a 2-D image is needed");
+
+  FrameFile out;
+  ImageF img(static_cast<int>(naxes[0]), static_cast<int>(naxes[1]));
+  long fpixel[3] = {1, 1, 1};
+  int anynul = 0;
+  fits_read_pix(f, TFLOAT, fpixel, LONGLONG(img.size()), nullptr, img.data(), &anynul, &status);
+  check("pixels");
+
+  // Keywords.
+  int nkeys = 0, more = 0;
+  fits_get_hdrspace(f, &nkeys, &more, &status);
+  check("header");
+  std::vector<std::string> history;
+  for (int i = 1; i <= nkeys; ++i) {
+    char key[FLEN_KEYWORD], value[FLEN_VALUE], comment[FLEN_COMMENT], card[FLEN_CARD];
+    fits_read_keyn(f, i, key, value, comment, &status);
+    fits_read_record(f, i, card, &status);
+    check("header");
+    const std::string k = key;
+    if (std::strncmp(card, "HIERARCH STARSIM ", 17) == 0) {
+      const std::string_view rest(card + 17);
+      const std::size_t eq = rest.find('=');
+      std::string name(rest.substr(0, eq));
+      while (!name.empty() && name.back() == ' ') name.pop_back();
+      for (auto& c : name) c = char(std::tolower(static_cast<unsigned char>(c)));  // CFITSIO wrote it upper-case
+      out.meta.extras[name] = percent_decode(quoted_value(eq == std::string_view::npos ? "" : rest.substr(eq + 1)));
+      continue;
+    }
+    if (k == "HISTORY") {
+      std::string t = std::strlen(card) > 8 ? std::string(card + 8) : std::string();
+      while (!t.empty() && t.back() == ' ') t.pop_back();
+      history.push_back(t);
+      continue;
+    }
+    if (k.empty() || k == "COMMENT" || k == "CONTINUE") continue;
+    std::string v = value;
+    if (!v.empty() && v.front() == '\'') {
+      char* longstr = nullptr;
+      int s = 0;
+      if (fits_read_key_longstr(f, key, &longstr, nullptr, &s) == 0 && longstr) {
+        v = longstr;
+      } else {
+        v = unquote(v);
+        fits_clear_errmsg();
+      }
+      if (longstr) fits_free_memory(longstr, &s);
+    }
+    out.attributes.emplace(k, v);
+  }
+
+  auto number = [&](const char* key) -> std::optional<double> {
+    const auto it = out.attributes.find(key);
+    if (it == out.attributes.end()) return std::nullopt;
+    std::string s = it->second;
+    for (auto& c : s)
+      if (c == 'D' || c == 'd') c = 'E';  // FITS allows a D exponent
+    double d = 0;
+    if (!detail::parse_double(s, d)) fail(path, std::string("keyword ") + key + ": '" + it->second + "' is not a number");
+    return d;
+  };
+  FrameMeta& m = out.meta;
+  m.exposure_s = number("EXPTIME");
+  if (!m.exposure_s) m.exposure_s = number("EXPOSURE");
+  m.gain_e_per_dn = number("GAIN");
+  m.read_noise_e = number("RDNOISE");
+  m.saturate_dn = number("SATURATE");
+  if (auto it = out.attributes.find("BUNIT"); it != out.attributes.end()) m.bunit = it->second;
+  if (auto b = number("ADCBITS")) m.adc_bits = int(*b);
+  if (auto it = out.attributes.find("SEED"); it != out.attributes.end()) {
+    unsigned long long s = 0;
+    if (!detail::parse_uint64(it->second, s)) fail(path, "keyword SEED: '" + it->second + "' is not an unsigned integer");
+    m.seed = s;
+  }
+  if (auto it = out.attributes.find("FRAME"); it != out.attributes.end()) {
+    long long fr = 0;
+    if (!detail::parse_int64(it->second, fr)) fail(path, "keyword FRAME: '" + it->second + "' is not an integer");
+    m.frame = fr;
+  }
+  if (auto it = out.attributes.find("DATE"); it != out.attributes.end()) m.date_utc = it->second;
+  m.scenario = decode_scenario_cards(history);
+  const int ox = int(number("XORIGIN").value_or(0)), oy = int(number("YORIGIN").value_or(0));
+  img.set_origin(ox, oy);
+  out.image = std::move(img);
+  return out;
+}
+
+}  // namespace starsim::io

@@ -45,7 +45,6 @@ std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt
   meta.bunit = "adu";
   meta.seed = seed;
   meta.scenario = scenario.text;
-  meta.extras["scenario_file"] = scenario.file;
 
   const Window full = scene.frame();
   const ImageD expected = scene.expected_electrons(full);

@@ -230,7 +230,7 @@ void ParamTable::check_table(const toml::table& t, const std::string& path) cons
       os << ctx_->file << ":" << k.source().begin.line << ": key '" << q << "': unknown key";
       const auto it = ctx_->known.find(&t);
       std::string best;
-      std::size_t best_d = 3;
+      std::size_t best_d = 4;  // suggest keys within edit distance 3
       if (it != ctx_->known.end())
         for (const auto& cand : it->second)
           if (const std::size_t d = edit_distance(key, cand); d < best_d && !t.contains(cand))

@@ -342,7 +342,7 @@ Scenario parse_scenario_tables(const ParamTable& t, const std::string& text, con
   if (phys > 0 && bytes > 0.5 * phys) {
     std::ostringstream os;
     os << "frame " << s.camera.width_px << " x " << s.camera.height_px << " needs about "
-       << bytes / 1e9 << " GB, more than half of this machine's " << phys / 1e9 << " GB";
+       << bytes / 1e9 << " GB, more than half of this machine's memory (" << phys / 1e9 << " GB)";
     t.sub("camera").fail("width_px", os.str());
   }
   return s;

@@ -17,3 +17,12 @@ foreach(_m core optics detector io analysis sim)
     add_subdirectory(${_m})
   endif()
 endforeach()
+
+# The installed CMake package works for a downstream project (skipped in
+# sanitizer builds, whose static libraries need the sanitizer runtime).
+if(NOT STARSIM_SANITIZE)
+  add_test(NAME consumer_package_builds
+    COMMAND ${CMAKE_COMMAND} -DBIN=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR}
+            -DWORK=${PROJECT_BINARY_DIR}/tests/consumer-work -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+  set_tests_properties(consumer_package_builds PROPERTIES TIMEOUT 900)
+endif()

@@ -2,6 +2,8 @@
 // errors naming file, line, key and reason.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+#include <fstream>
 #include <string>
 
 #include "starsim/core/error.h"
@@ -128,4 +130,46 @@ TEST_CASE("A missing scenario or PSF file is reported with its path", "[scenario
                     Contains("/nonexistent/s.toml") && Contains("cannot open"));
   CHECK_THAT(error_of(kBase + "[psf]\nmodel = \"tabulated\"\nfile = \"/nonexistent/psf.fits\"\n"),
              Contains("'psf.file'") && Contains("/nonexistent/psf.fits"));
+}
+
+#include <filesystem>
+
+#include "starsim/io/fits.h"
+#include "starsim/render/scene.h"
+
+TEST_CASE("A tabulated PSF is read from a FITS file next to the scenario and keeps unit flux",
+          "[scenario][psf]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(STARSIM_BINARY_DIR) / "tests" / "sim" / "scratch" / "tabulated";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  // An asymmetric PSF sampled at 0.5 px: a Gaussian blob plus a side lobe.
+  ImageF table(21, 21, 0.0f);
+  for (int y = 0; y < 21; ++y)
+    for (int x = 0; x < 21; ++x)
+      table(x, y) = float(std::exp(-((x - 10) * (x - 10) + (y - 10) * (y - 10)) / 8.0) +
+                          0.3 * std::exp(-((x - 14) * (x - 14) + (y - 10) * (y - 10)) / 4.0));
+  io::FrameMeta m;  // float FITS
+  io::write_fits(dir / "psf.fits", table, m);
+  const std::string text = kBase + R"([psf]
+model = "tabulated"
+file = "psf.fits"
+sample_px = 0.5
+[[star]]
+x_px = 30.2
+y_px = 20.7
+electrons = 1000
+)";
+  std::ofstream(dir / "s.toml") << text;
+  const auto s = scene::load_scenario((dir / "s.toml").string());
+  REQUIRE(s.psf.model == scene::PsfModel::Tabulated);
+  const render::Scene sc(s);
+  const ImageD e = sc.expected_electrons(sc.frame());
+  double sum = 0, sx = 0;
+  for (int y = 0; y < e.height(); ++y)
+    for (int x = 0; x < e.width(); ++x) sum += e(x, y), sx += e(x, y) * x;
+  CHECK(sum == Approx(1000).epsilon(1e-9));
+  // The light centroid of the PSF is the star's position; pixel sampling of a
+  // PSF about 3 px wide shifts the centre of gravity by well under 0.01 px.
+  CHECK(sx / sum == Approx(30.2).margin(0.01));
 }

@@ -28,7 +28,15 @@ struct PixelAperture {
 struct QuadratureParams {
   int order = 8;         // 1..64
   int subdivisions = 2;  // 1..64
+  // Throws ParamError("order" | "subdivisions", reason) when out of range.
+  void validate() const;
 };
+
+// Rectangle covered by the photosensitive area of pixel (i, j) for a star at
+// (cx, cy), relative to the star: [i + x_lo - cx, i + x_hi - cx] x [j + y_lo - cy, j + y_hi - cy].
+inline Rect pixel_rect(int i, int j, double cx, double cy, const PixelAperture& ap) {
+  return {i + ap.x_lo - cx, i + ap.x_hi - cx, j + ap.y_lo - cy, j + ap.y_hi - cy};
+}
 
 class Psf {
  public:

@@ -91,7 +91,7 @@ TEST_CASE("Quantisation rounds to the nearest DN (10.4 -> 10, 10.6 -> 11, half u
   }
 }
 
-TEST_CASE("Bias offsets the DN; negative excursions clip at 0", "[detector][chain]") {
+TEST_CASE("Bias offsets the DN and negative excursions clip at 0", "[detector][chain]") {
   DetectorParams p = noiseless();
   p.adc.bias_dn = 100;
   p.adc.gain_e_per_dn = 2;
@@ -109,6 +109,30 @@ TEST_CASE("Bias offsets the DN; negative excursions clip at 0", "[detector][chai
   // P(DN = 0) = P(e/2 < 0.5) = Phi(0.1) = 0.54; 4096 pixels: 0.54 +- 0.008.
   CHECK(std::abs(double(zeros) / 4096.0 - 0.5398) < 0.04);
   CHECK(*std::min_element(f.data(), f.data() + f.size()) == 0.0f);
+}
+
+TEST_CASE("No pixel of a flat frame lies beyond the pixel-count-corrected z bound",
+          "[detector][chain]") {
+  // Shot + read noise on a flat field: each pixel is DN = 100 + (Poisson(400) + N(0, 8^2)) / 2,
+  // sd = sqrt(400 + 64) / 2 = 10.77 DN. For N = 65536 pixels and a family-wise
+  // false-alarm rate of 1e-4 the two-sided per-pixel bound is z = 6.06
+  // (Sidak: 1 - (1 - 1e-4)^(1/N) = 1.5e-9); +0.5 DN for the rounding. A broken
+  // tail (ziggurat or PTRS slow path) shows up as a far outlier.
+  DetectorParams p = small(256, 256);
+  p.noise.read_noise_e = 8;
+  p.adc.gain_e_per_dn = 2;
+  p.adc.bias_dn = 100;
+  const Detector det(p);
+  const double mean = 100 + 400 / 2.0, sd = std::sqrt(400.0 + 64.0) / 2.0;
+  for (std::uint32_t frame = 0; frame < 3; ++frame) {
+    const ImageF f = det.expose(ImageD(256, 256, 400.0), 1.0, 21, frame);
+    double worst = 0;
+    for (float v : f.pixels()) worst = std::max(worst, std::abs(v - mean));
+    INFO("frame " << frame << ": largest deviation " << worst / sd << " sd");
+    CHECK(worst < 6.06 * sd + 0.5);
+    // ... and the frame is not too narrow either: the largest of 65536 |z| is about 4.5.
+    CHECK(worst > 3.5 * sd);
+  }
 }
 
 TEST_CASE("Blooming conserves charge and spreads it along the column only", "[detector][chain]") {

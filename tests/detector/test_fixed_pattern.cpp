@@ -100,7 +100,9 @@ TEST_CASE("Hot pixels: the set fraction, at fixed places, with the extra rate", 
   const Detector noisy(q);
   for (std::uint32_t frame : {0u, 5u}) {
     const ImageF f = noisy.expose(dark, 1.0, 11, frame);
-    for (std::size_t i : hot) REQUIRE(f.data()[i] > 400.0f);  // 501 +- 22 e-
+    // 501 +- 22.4 e-; 6 sigma below: with ~1300 pixel tests the family-wise
+    // false-alarm probability is ~1e-6 (Bonferroni).
+    for (std::size_t i : hot) REQUIRE(f.data()[i] > 501.0 - 6.0 * std::sqrt(501.0));
   }
 }
 

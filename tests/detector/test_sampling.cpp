@@ -19,13 +19,13 @@ using starsim::detector::test::poisson_pmf;
 
 namespace {
 
-// n draws of Poisson(mu) with the two-word sampler, one CounterRng item per draw.
-std::vector<double> draw_poisson(double mu, int n, std::uint64_t seed, int words) {
+// n draws of Poisson(mu), one CounterRng item per draw.
+std::vector<double> draw_poisson(double mu, int n, std::uint64_t seed) {
   std::vector<double> v(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     const auto b = CounterRng(seed, Stream::User, 0, std::uint64_t(i)).next();
     LazyCounterRng more(seed, Stream::User, 1, std::uint64_t(i));
-    v[std::size_t(i)] = words == 2 ? poisson(mu, b[0], b[1], more) : poisson(mu, b[0], more);
+    v[std::size_t(i)] = poisson(mu, b[0], b[1], more);
   }
   return v;
 }
@@ -109,8 +109,7 @@ TEST_CASE("Poisson sampler has mean and variance mu on both sides of the inversi
           "[detector][sampling]") {
   const int n = 200000;
   for (double mu : {0.05, 0.7, 3.0, 9.99, 10.0, 10.01, 37.5, 1000.0, 1.0e5}) {
-    check_poisson_moments(draw_poisson(mu, n, 11, 2), mu);
-    check_poisson_moments(draw_poisson(mu, n, 12, 1), mu);
+    check_poisson_moments(draw_poisson(mu, n, 11), mu);
   }
   // Zero, negative and NaN means give 0.
   LazyCounterRng more(1, Stream::User, 0, 0);
@@ -123,8 +122,7 @@ TEST_CASE("Poisson sampler matches the Poisson pmf (chi-square) for small and la
           "[detector][sampling]") {
   const int n = 200000;
   for (double mu : {0.3, 4.0, 9.99, 10.0, 23.0, 400.0}) {
-    check_poisson_fit(draw_poisson(mu, n, 21, 2), mu);
-    check_poisson_fit(draw_poisson(mu, n, 22, 1), mu);
+    check_poisson_fit(draw_poisson(mu, n, 21), mu);
   }
 }
 
@@ -192,7 +190,7 @@ TEST_CASE("add_poisson_small (batched inversion) equals the one-by-one sampler",
           REQUIRE(out[i] == 100.0);
         } else {
           REQUIRE((big >> i & 1) == 0);
-          REQUIRE(out[i] == 100.0 + poisson(mean[i], b.w[0][i], more));
+          REQUIRE(out[i] == 100.0 + poisson(mean[i], b.w[0][i], b.w[1][i], more));
         }
       }
     }
@@ -227,11 +225,11 @@ TEST_CASE("StandardNormal batch fast path equals single draws", "[detector][samp
   int slow_count = 0;
   for (std::uint64_t item0 = 0; item0 < 64 * 2000; item0 += 64) {
     counter_blocks(4, Stream::Read, 1, item0, 61, b);
-    const std::uint64_t slow = normal.fast_batch(b.w[2], b.w[3], 61, z);
+    const std::uint64_t slow = normal.fast_batch(b.w[3], 61, z);
     for (int i = 0; i < 61; ++i) {
       LazyCounterRng more(4, Stream::User, 0, item0 + std::uint64_t(i));
       if (slow >> i & 1) ++slow_count;
-      else REQUIRE(z[i] == normal(b.w[2][i], b.w[3][i], more));
+      else REQUIRE(z[i] == normal(b.w[3][i], more));
     }
   }
   // 0.43 % of 122000 draws take the slow path: 524 +- 23.
@@ -246,7 +244,7 @@ TEST_CASE("StandardNormal has the moments and CDF of N(0,1), tail included",
   for (int i = 0; i < n; ++i) {
     const auto b = CounterRng(5, Stream::User, 0, std::uint64_t(i)).next();
     LazyCounterRng more(5, Stream::User, 1, std::uint64_t(i));
-    z[std::size_t(i)] = normal(b[2], b[3], more);
+    z[std::size_t(i)] = normal(b[3], more);
   }
   double s1 = 0, s2 = 0, s3 = 0, s4 = 0, tail = 0;
   for (double x : z) {

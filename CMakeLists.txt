@@ -25,11 +25,11 @@ include(GNUInstallDirs)
 
 # Dependency direction (each module links only to those on its left):
 #   core <- optics <- detector <- sim ;  core <- analysis <- sim
-foreach(_m core optics detector analysis sim)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_m}/CMakeLists.txt)
-    add_subdirectory(${_m})
-  endif()
-endforeach()
+add_subdirectory(core)
+add_subdirectory(optics)
+add_subdirectory(detector)
+add_subdirectory(analysis)
+add_subdirectory(sim)
 
 if(STARSIM_BUILD_TESTS)
   enable_testing()

@@ -1,11 +1,13 @@
-# analysis depends only on core's image type and plain data (runs on real frames).
-# Two engineers work here at once: segmentation/centroiding (segment*.cpp,
-# centroid*.cpp, crb*.cpp) and compensation (compensation*.cpp, fit*.cpp).
-file(GLOB _analysis_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-if(NOT _analysis_sources)
-  return()
-endif()
-starsim_add_module(analysis SOURCES ${_analysis_sources}
+# analysis depends only on core's image type and plain data, so it runs
+# unchanged on real camera frames. OpenCV stays private (connected components).
+starsim_add_module(analysis
+  SOURCES
+    src/segment_background.cpp src/segment.cpp
+    src/centroid.cpp src/centroid_threshold_cog.cpp src/centroid_cog.cpp src/centroid_squared_cog.cpp
+    src/centroid_windowed.cpp src/centroid_gauss_fit.cpp src/centroid_factory.cpp src/crb.cpp
+    src/fit.cpp src/compensation.cpp src/compensation_microstep.cpp src/compensation_series.cpp
+    src/compensation_integrated.cpp src/compensation_fourier2d.cpp src/compensation_metrics.cpp
+    src/compensation_json.cpp
   PUBLIC_DEPS starsim::core Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE_DEPS opencv_core opencv_imgproc)
 target_include_directories(starsim_analysis SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

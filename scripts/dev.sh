@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # starsim set-up on Debian 12. Installs what is missing, builds, and then
-#   main : runs the main job on the embedded default scenario (output in out/)
+#   main : runs the main job, the micro-step reproduction of the seed's Table 1,
+#          on the embedded default scenario (report in out/microstep/)
 #   test : builds and runs the tests (Release, then an ASan+UBSan build)
 #   build: only installs and builds
 # Usage: bash scripts/dev.sh main|test|build
@@ -38,7 +39,7 @@ case "$cmd" in
   build) build build ;;
   main)
     build build -DSTARSIM_BUILD_TESTS=OFF -DSTARSIM_BUILD_BENCH=OFF
-    ./build/sim/cli/starsim render --out out/default
+    ./build/sim/cli/starsim microstep --out out/microstep
     ;;
   test)
     build build

@@ -2,7 +2,5 @@
 #   io -> core ; scene -> optics, detector ; render -> scene ;
 #   experiments -> render, analysis, io ; cli -> all
 foreach(_m io scene render experiments cli)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_m}/CMakeLists.txt)
-    add_subdirectory(${_m})
-  endif()
+  add_subdirectory(${_m})
 endforeach()

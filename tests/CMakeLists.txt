@@ -12,10 +12,8 @@ function(starsim_add_test name)
   catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(_m core optics detector io analysis sim)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_m}/CMakeLists.txt)
-    add_subdirectory(${_m})
-  endif()
+foreach(_m core optics detector io analysis sim experiments)
+  add_subdirectory(${_m})
 endforeach()
 
 # The installed CMake package works for a downstream project (skipped in

@@ -155,3 +155,16 @@ TEST_CASE("Stars given by field angles land where the camera projects them and c
   for (double v : e.pixels()) sum += v;
   CHECK(sum == Approx(5000).epsilon(1e-9));
 }
+
+TEST_CASE("The banded parallel render equals the detector applied to the full-frame expected image",
+          "[render]") {
+  const render::Scene sc(scene::parse_scenario(kScene, "test.toml"));
+  const ImageF banded = sc.render(2, 5);
+  const ImageF direct = sc.detector().expose(sc.expected_electrons(sc.frame()), sc.scenario().exposure_s, 5, 2);
+  REQUIRE(banded.size() == direct.size());
+  CHECK(std::memcmp(banded.data(), direct.data(), banded.size() * sizeof(float)) == 0);
+  const auto fp = sc.detector().fixed_pattern(5, sc.frame());
+  ImageF reused(sc.frame());
+  sc.render_into(reused, 2, 5, &fp);
+  CHECK(std::memcmp(reused.data(), direct.data(), direct.size() * sizeof(float)) == 0);
+}

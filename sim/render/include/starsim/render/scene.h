@@ -22,6 +22,7 @@ struct StarInstance {
   double electrons = 0;                        // photo-electrons per exposure, 100% fill factor
   std::optional<double> magnitude;
   optics::PsfPtr psf;
+  double window_radius_px = 0;                 // half-size of the star's render window
 };
 
 // Adds electrons * (PSF integrated over each pixel's photosensitive area) to
@@ -30,6 +31,11 @@ struct StarInstance {
 // half-size min(psf.radius(flux_eps), max_radius_px) around it.
 void add_star(ImageD& img, const optics::Psf& psf, double x_px, double y_px, double electrons,
               const optics::PixelAperture& aperture, const scene::RenderSettings& settings);
+// The same with the window half-size given (px).
+void add_star(ImageD& img, const optics::Psf& psf, double x_px, double y_px, double electrons,
+              const optics::PixelAperture& aperture, double radius_px);
+// min(psf.radius(flux_eps), max_radius_px)
+double window_radius_px(const optics::Psf& psf, const scene::RenderSettings& settings);
 
 class Scene {
  public:
@@ -44,6 +50,13 @@ class Scene {
   ImageD expected_electrons(const Window& w) const;
   // The noisy DN frame `frame` on window w (full frame by default).
   ImageF render(std::uint32_t frame, std::uint64_t seed, const Window& w) const;
+  // The same into a caller-owned image (its window is the region; reuse it
+  // across frames to avoid page faults). The frame is rendered in bands of
+  // rows, in parallel, without a full-frame expected-electrons image; the
+  // result is identical to render(). `patterns`, if given, must come from
+  // detector().fixed_pattern(seed, W) with W covering out.window().
+  void render_into(ImageF& out, std::uint32_t frame, std::uint64_t seed,
+                   const detector::FixedPattern* patterns = nullptr) const;
   ImageF render(std::uint32_t frame, std::uint64_t seed) const { return render(frame, seed, this->frame()); }
 
  private:

@@ -10,6 +10,9 @@
 #include <string>
 
 #include "starsim/core/error.h"
+#include "starsim/experiments/compensate.h"
+#include "starsim/experiments/microstep_report.h"
+#include "starsim/experiments/microstep_scenario.h"
 #include "starsim/render/render_job.h"
 #include "starsim/scene/scenario.h"
 
@@ -59,6 +62,21 @@ int main(int argc, char** argv) {
   render->add_option("--format", formats, "comma-separated subset of exr,png,fits (default: all three)");
   render->add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
 
+  // microstep
+  auto* micro = app.add_subcommand("microstep", "run turntable micro-step experiments and their report");
+  std::string micro_scenario, micro_out;
+  micro->add_option("scenario", micro_scenario,
+                    "scenario TOML with a [microstep] section (default: the embedded seed reproduction)");
+  micro->add_option("--out", micro_out, "output folder")->required();
+  micro->add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
+
+  // compensate
+  auto* comp = app.add_subcommand("compensate", "apply a fitted compensation model to a centroid table");
+  std::string model_path, centroids_path, comp_out;
+  comp->add_option("model", model_path, "model JSON written by `starsim microstep`")->required();
+  comp->add_option("centroids", centroids_path, "CSV with x and y columns (0-based pixels)")->required();
+  comp->add_option("--out", comp_out, "output CSV (default: standard output)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -81,6 +99,12 @@ int main(int argc, char** argv) {
       const auto summary = starsim::render::run_render(scn, opt);
       std::cout << summary;
     }
+    if (*micro) {
+      const auto scn = micro_scenario.empty() ? starsim::experiments::default_microstep_scenario()
+                                              : starsim::experiments::load_microstep_scenario(micro_scenario);
+      std::cout << starsim::experiments::run_microstep(scn, micro_out);
+    }
+    if (*comp) std::cout << starsim::experiments::run_compensate(model_path, centroids_path, comp_out);
   } catch (const starsim::InputError& e) {
     std::cerr << "starsim: error: " << e.what() << "\n";
     return 2;

@@ -11,8 +11,12 @@
 // actual angles a_i = c_i + turntable error, the error drawn per axis as
 // turntable_error_arcsec * N(0, 1) from CounterRng(seed, Stream::Turntable,
 // run.index, i) (normal() twice: x then y). The true pixel position is
-// Camera::project(a_i), and the PSF is the scenario's PSF at a_i
-// (scene::build_psf), so plate scale and aberrations are those of the field.
+// Camera::project(a_i), so the plate scale is that of the field. The PSF is
+// the scenario's PSF (scene::build_psf) at the run's nominal field point
+// tilt_deg * (cos d, sin d), the turntable tilt, for every position: over the
+// ~0.03 deg travel and the sub-pixel start offsets the field PSF of
+// physics.md section 6 changes by under 0.002 px (at 8 deg), far below the
+// noise, and one PSF per run keeps the pixel integration separable.
 // Noise: frame f of position i of run r is detector frame index
 //   r.index * positions * frames_per_position + i * frames_per_position + f,
 // so every frame of every run has its own noise while fixed patterns (PRNU,
@@ -46,6 +50,12 @@ struct TurntablePosition {
   double commanded_x_deg = 0, commanded_y_deg = 0;
   double actual_x_deg = 0, actual_y_deg = 0;
 };
+
+struct FieldPoint {
+  double x_deg = 0, y_deg = 0;
+};
+// Where the run's PSF is evaluated: tilt_deg * (cos d, sin d).
+FieldPoint run_field_point(const RunSpec& run);
 
 // Commanded and actual angles of every position of a run (the geometry above).
 std::vector<TurntablePosition> trajectory(const MicrostepScenario& s, const RunSpec& run);

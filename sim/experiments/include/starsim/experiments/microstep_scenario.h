@@ -3,6 +3,66 @@
 // section 3, physics.md section 2) as plain structs, loaded from a scenario
 // TOML file: the base scenario ([camera] [psf] [detector] ... parsed by
 // scene::parse_scenario_tables) plus [microstep], [[microstep.run]],
+// [centroid], [compensation] and [report]. Every key, its unit and default:
+// README.md, section "Micro-step experiment". All errors are InputError
+// "FILE:LINE: key 'a.b': reason".
+//
+// [microstep] (MicrostepParams)
+// | key                    | unit   | default | meaning                                       |
+// |------------------------|--------|---------|-----------------------------------------------|
+// | step_arcsec            | arcsec | 1.0     | turntable step along the direction of motion  |
+// | positions              | -      | 95      | positions per run (>= 3)  } give one;          |
+// | travel_px              | px     | -       | travel on axis (positions } default positions |
+// | frames_per_position    | -      | 15      | frames averaged per position                  |
+// | turntable_error_arcsec | arcsec | 0.25    | 1-sigma position error per axis and position  |
+// | window_px              | px     | 32      | side of the square frame window around a run  |
+// | electrons / magnitude  | e- / mag | -     | star brightness (one of the two, required)    |
+// | image                  | -      | "dn"    | "dn" full chain, "mean_dn" noise-free DN,      |
+// |                        |        |         | "mean_electrons" noise-free electrons (no ADC)|
+//
+// [[microstep.run]] (RunSpec): name, tilt_deg, direction_deg, start_ux,
+// start_uy, psf_sigma_px, role, frames_csv (see RunSpec below).
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "starsim/analysis/centroid_factory.h"
+#include "starsim/scene/scenario.h"
+
+namespace starsim::experiments {
+
+// What the detector delivers for each frame.
+enum class ImageKind { Dn, MeanDn, MeanElectrons };
+
+struct MicrostepParams {
+  double step_arcsec = 1.0;              // Hu 2017 section 3.1: mu = 1"
+  int positions = 95;                    // ~3 px at 31.9"/px
+  int frames_per_position = 15;          // Hu 2017: 15 centroids per position
+  double turntable_error_arcsec = 0.25;  // Hu 2017: 0.251" / 0.248" per axis
+  int window_px = 32;                    // square frame window (full-frame pixels)
+  double electrons = 0.0;                // photo-electrons per exposure (ff = 1 grid)
+  ImageKind image = ImageKind::Dn;
+};
+
+enum class RunRole { Calibration, Evaluation };
+
+// One turntable run. The star's field angles at position i are
+//   (fx, fy) = start + i * step * (cos d, sin d) + turntable error,
+// start = tilt_deg * (cos d, sin d), nudged by less than a pixel when
+// start_ux / start_uy ask for the sub-pixel start of the projected position.
+struct RunSpec {
+  std::string name;                    // unique, [A-Za-z0-9_-]
+  double tilt_deg = 0.0;               // start field angle along the direction (seed: 0, 8)
+  double direction_deg = 0.0;          // 0 = +x, 90 = +y, 45 = diagonal
+  std::optional<double> start_ux;      // sub-pixel x of the start, [0, 1)
+  std::optional<double> start_uy;      // sub-pixel y of the start, [0, 1)
+  std::optional<double> psf_sigma_px;  // Gaussian sigma override (wider PSF); base PSF must be Gaussian
+  RunRole role = RunRole::Evaluation;
+  std::string frames_csv;              // non-empty: measured frames on disk (absolute path)
+  int index = 0;                       // position in the file: keys its random numbers
+};
+
 // [centroid]
 // | key          | unit | default          | meaning                                      |
 // |--------------|------|------------------|----------------------------------------------|

@@ -1,0 +1,50 @@
+#pragma once
+// The micro-step report: the seed's Table 1 reproduced beside the seed's
+// figures, the true position error of every method, the transfer study of the
+// centre's formula, SVG plots like the seed's Fig. 4, 6 and 8, and the fitted
+// models as JSON for `starsim compensate`. `starsim microstep` prints the
+// Markdown this returns.
+//
+// Files written into out_dir (atomically: io::OutputDir, all or nothing):
+// | file                          | content                                              |
+// |-------------------------------|------------------------------------------------------|
+// | report.md                     | the Markdown printed on the terminal                 |
+// | report.json                   | everything below in one document                     |
+// | table1.csv                    | Table 1, simulated and seed                          |
+// | metrics.csv                   | every run x axis x method: both metrics              |
+// | transfer.csv                  | evaluation runs: helps / hurts per metric            |
+// | runs/RUN.csv                  | per position: angles, truth, mean centroid, std error, UX, dx, DX |
+// | models/AXIS_METHOD.json       | each fitted model (analysis::to_json, with provenance) |
+// | models/correction_METHOD.json | x and y position models as a correction set (compensate) |
+// | plots/RUN_AXIS_*.svg          | DX vs UX with fits, residuals, position error vs UX  |
+// | scenario.toml                 | the scenario text                                    |
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "starsim/analysis/compensation_json.h"
+#include "starsim/experiments/microstep_study.h"
+
+namespace starsim::experiments {
+
+// Hu 2017 Table 1 (std, px) and the 45 deg result of section 3.1; the 8 deg row
+// as the text and the improvements give it (0.0484, 0.0281; the table prints 0.484, 0.281).
+struct SeedRow {
+  const char* label;
+  double before, poly_after, poly_improvement, sine_after, sine_improvement;  // NaN: not given
+};
+const SeedRow& seed_table1(int row);  // 0: 0 deg, 1: 8 deg, 2: 45 deg trajectory
+
+// Provenance stored in every model file: centroider settings and the scenario.
+analysis::Provenance model_provenance(const MicrostepScenario& s);
+
+// Writes every output file and returns the Markdown report.
+std::string write_microstep_report(const MicrostepResults& r, const std::string& out_dir);
+
+// compute_microstep + write_microstep_report.
+std::string run_microstep(const MicrostepScenario& s, const std::string& out_dir);
+
+// The Markdown report alone (no files).
+std::string microstep_markdown(const MicrostepResults& r);
+
+}  // namespace starsim::experiments

@@ -1,0 +1,673 @@
+// The micro-step report (microstep_report.h): Table 1 beside the seed,
+// true position errors, the transfer study, plots, CSV/JSON, model files.
+#include "starsim/experiments/microstep_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "starsim/analysis/compensation_fourier2d.h"
+#include "starsim/analysis/compensation_integrated.h"
+#include "starsim/analysis/compensation_series.h"
+#include "starsim/core/error.h"
+#include "starsim/experiments/svg_plot.h"
+#include "starsim/io/csv.h"
+#include "starsim/io/output_dir.h"
+#include "starsim/optics/camera.h"
+#include "text_util.h"
+
+namespace starsim::experiments {
+
+namespace {
+
+using analysis::Axis;
+using detail::fixed;
+using detail::percent;
+using detail::round_trip;
+using nlohmann::json;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+const SeedRow kSeed[3] = {
+    {"0 deg", 0.0419, 0.0146, 0.652, 0.0198, 0.527},
+    {"8 deg", 0.0484, 0.0200, 0.587, 0.0281, 0.419},
+    {"45 deg trajectory", 0.0359, 0.0215, 0.401, kNaN, kNaN},
+};
+
+const char* kColors[] = {"#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"};
+
+std::string ax(Axis a) { return analysis::axis_name(a); }
+
+json jnum(double v) { return std::isfinite(v) ? json(v) : json(); }
+
+// "0.0426 (0.0419)": simulated with the seed's figure in brackets.
+std::string beside(double sim, double seed, bool pct = false) {
+  const std::string a = pct ? percent(sim) : fixed(sim);
+  const std::string b = pct ? percent(seed) : fixed(seed);
+  return a + " (" + b + ")";
+}
+
+// helps / hurts / no change: after vs before, 2% dead band.
+std::string verdict(double before, double after) {
+  if (!std::isfinite(before) || !std::isfinite(after)) return "-";
+  const double r = after / before;
+  return r < 0.98 ? "helps" : r > 1.02 ? "hurts" : "no change";
+}
+
+std::string arrow(double before, double after) { return fixed(before) + " → " + fixed(after); }
+
+double mean_frac(const std::vector<double>& v) {
+  // Circular mean of the sub-pixel coordinates (they may wrap at 0/1).
+  double c = 0, s = 0;
+  for (double x : v) {
+    const double u = analysis::subpixel(x);
+    c += std::cos(2 * M_PI * u);
+    s += std::sin(2 * M_PI * u);
+  }
+  return analysis::subpixel(std::atan2(s, c) / (2 * M_PI));
+}
+
+// What sets a run apart, for the tables.
+std::string describe(const MicrostepScenario& s, const StudyRun& r) {
+  const RunSpec& sp = r.measured.spec;
+  std::ostringstream o;
+  o << "tilt " << fixed(sp.tilt_deg, 0) << "°, dir " << fixed(sp.direction_deg, 0) << "°";
+  const RunAxes a = run_axes(sp);
+  // Sub-pixel coordinate across the motion: true (measured).
+  std::vector<double> tx, ty;
+  for (const auto& p : r.measured.positions) {
+    tx.push_back(p.true_x);
+    ty.push_back(p.true_y);
+  }
+  if (a.x && !a.y && r.x) o << ", UY " << fixed(mean_frac(ty), 2) << " (measured " << fixed(mean_frac(r.x->across), 2) << ")";
+  if (a.y && !a.x && r.y) o << ", UX " << fixed(mean_frac(tx), 2) << " (measured " << fixed(mean_frac(r.y->across), 2) << ")";
+  if (sp.psf_sigma_px) o << ", PSF σ " << fixed(*sp.psf_sigma_px, 2) << " px";
+  else if (s.base.psf.model == scene::PsfModel::Gaussian) o << ", PSF σ " << fixed(s.base.psf.gaussian.sigma_x_px, 2) << " px";
+  if (s.base.psf.field_dependent && sp.tilt_deg != 0.0) o << " + field aberrations";
+  int frames = 0;
+  for (const auto& p : r.measured.positions) frames += p.frames_ok;
+  if (frames > 0) o << ", " << fixed(100.0 * r.measured.saturated_frames / frames, 0) << "% of frames saturated";
+  return o.str();
+}
+
+std::string centroid_text(const MicrostepScenario& s) {
+  const CentroidSettings& c = s.centroid;
+  std::ostringstream o;
+  o << c.method;
+  if (c.threshold == ThresholdRule::Fixed) o << ", threshold M = " << fixed(c.threshold_dn, 1) << " DN";
+  else if (c.threshold == ThresholdRule::KSigma) o << ", threshold = background + " << fixed(c.k_sigma, 1) << " sigma (per frame)";
+  else o << ", no threshold";
+  o << (c.roi_half_px > 0 ? ", ROI " + std::to_string(2 * c.roi_half_px + 1) + " px" : ", whole window");
+  return o.str();
+}
+
+// ---- Table 1 ---------------------------------------------------------------------
+
+struct Table1Row {
+  std::string label, run;
+  Axis axis;
+  int seed;  // index into kSeed
+  const MethodResult *none, *poly, *sine;
+};
+
+std::vector<Table1Row> table1_rows(const MicrostepResults& r) {
+  const ReportSettings& rs = r.scenario.report;
+  std::vector<Table1Row> rows;
+  auto add = [&](const std::string& label, const std::string& run, Axis a, int seed) {
+    if (run.empty()) return;
+    const MethodResult* n = r.result(run, a, "none");
+    if (!n) return;
+    rows.push_back({label, run, a, seed, n, r.result(run, a, "polynomial"), r.result(run, a, "sine")});
+  };
+  add("0° (centre, fitted and applied)", rs.table1_centre, Axis::X, 0);
+  add("8° (edge, centre's formula)", rs.table1_edge, Axis::X, 1);
+  add("45° trajectory, x part", rs.table1_diagonal, Axis::X, 2);
+  add("45° trajectory, y part", rs.table1_diagonal, Axis::Y, 2);
+  return rows;
+}
+
+double std_after(const MethodResult* m) { return m ? m->metrics.step.std_after : kNaN; }
+double impr(const MethodResult* m) { return m ? m->metrics.step.improvement : kNaN; }
+
+// ---- Markdown ----------------------------------------------------------------------
+
+void markdown_header(std::ostringstream& o, const MicrostepResults& r) {
+  const MicrostepScenario& s = r.scenario;
+  const optics::Camera cam(s.base.camera);
+  const double scale = cam.plate_scale(0, 0).radial_arcsec_per_px;
+  o << "# Micro-step experiment (Hu 2017 section 3): " << s.base.file << "\n\n";
+  o << s.runs.size() << " runs of " << s.microstep.positions << " positions x " << s.microstep.frames_per_position
+    << " frames, turntable step " << fixed(s.microstep.step_arcsec, 2) << "\" (" << fixed(s.microstep.step_arcsec / scale)
+    << " px on axis at " << fixed(scale, 2) << "\"/px), turntable error " << fixed(s.microstep.turntable_error_arcsec, 2)
+    << "\" (1 sigma per axis), " << s.base.camera.width_px << " x " << s.base.camera.height_px << " px";
+  if (s.base.camera.fov_x_deg) o << ", FOV " << fixed(*s.base.camera.fov_x_deg, 1) << "°";
+  o << ", " << s.base.detector.adc.adc_bits << "-bit ADC. Centroid: " << centroid_text(s) << ". Star "
+    << fixed(s.microstep.electrons, 0) << " e- per exposure.\n\n";
+}
+
+void markdown_table1(std::ostringstream& o, const MicrostepResults& r) {
+  const auto rows = table1_rows(r);
+  if (rows.empty()) return;
+  o << "## Table 1 of Hu 2017, simulated (seed in brackets)\n\n";
+  o << "std of the pixel-frequency error DX (px), the seed's figure of merit: before, and after the step-domain "
+       "formula P(UX) of the reference run (dx_c = P(UX) - DX, Eq. 11).\n\n";
+  o << "| row | axis | before | polynomial after | improvement | sine after | improvement |\n";
+  o << "|---|---|---|---|---|---|---|\n";
+  for (const auto& row : rows) {
+    const SeedRow& sd = kSeed[row.seed];
+    const bool seed_here = !(row.seed == 2 && row.axis == Axis::Y);  // the seed gives one 45 deg figure
+    auto b = [&](double sim, double seed, bool pct) {
+      return seed_here ? beside(sim, seed, pct) : (pct ? percent(sim) : fixed(sim)) + " (-)";
+    };
+    o << "| " << row.label << " (" << row.run << ") | " << ax(row.axis) << " | "
+      << b(row.none->metrics.step.std_before, sd.before, false) << " | " << b(std_after(row.poly), sd.poly_after, false)
+      << " | " << b(impr(row.poly), sd.poly_improvement, true) << " | " << b(std_after(row.sine), sd.sine_after, false)
+      << " | " << b(impr(row.sine), sd.sine_improvement, true) << " |\n";
+  }
+  o << "\n";
+  // What matches and what does not, in words.
+  for (const auto& row : rows) {
+    if (row.seed == 2 && row.axis == Axis::Y) continue;
+    const SeedRow& sd = kSeed[row.seed];
+    const double b = row.none->metrics.step.std_before;
+    o << "- " << row.label << ": std(DX) before " << fixed(b) << " px vs the seed's " << fixed(sd.before) << " ("
+      << (b > sd.before ? "+" : "") << fixed(100 * (b / sd.before - 1), 1) << "%)";
+    if (row.seed == 0) o << " — the one tuned figure (centroid.threshold_dn)";
+    if (row.poly)
+      o << "; polynomial improvement " << percent(impr(row.poly)) << " vs " << percent(sd.poly_improvement);
+    if (row.sine && std::isfinite(sd.sine_improvement))
+      o << ", sine " << percent(impr(row.sine)) << " vs " << percent(sd.sine_improvement) << " ("
+        << (impr(row.poly) > impr(row.sine) ? "polynomial better, as in the seed" : "sine better, unlike the seed")
+        << ")";
+    o << ".\n";
+  }
+  o << "\nOnly the first figure was tuned; the rest are predictions of the simulator.\n\n";
+}
+
+void markdown_methods(std::ostringstream& o, const MicrostepResults& r) {
+  const MicrostepScenario& s = r.scenario;
+  o << "## Both metrics for every method (true position error needs the truth, which the simulator has)\n\n";
+  o << "Models fitted on the reference runs (x: " << (r.x_models ? r.x_models->reference : "-")
+    << ", y: " << (r.y_models ? r.y_models->reference : "-") << "); the 2-D model on the calibration runs. "
+    << "Verdicts: after/before < 0.98 helps, > 1.02 hurts. RMS error includes the mean offset; σ is the error "
+       "with its mean removed (the pixel-periodic part).\n\n";
+  o << "| run (what differs) | axis | method | std(DX) before → after | seed metric | RMS err before → after | "
+       "true error | σ err before → after |\n";
+  o << "|---|---|---|---|---|---|---|---|\n";
+  for (const auto& run : r.runs) {
+    const RunSpec& sp = run.measured.spec;
+    const bool show = sp.role == RunRole::Evaluation || sp.name == s.compensation.reference_x ||
+                      sp.name == s.compensation.reference_y;
+    if (!show) continue;
+    for (Axis a : {Axis::X, Axis::Y}) {
+      if (!run.axis(a)) continue;
+      bool first = true;
+      for (const auto& m : r.results) {
+        if (m.run != sp.name || m.axis != a) continue;
+        const auto& st = m.metrics.step;
+        const auto& po = m.metrics.position;
+        const bool step_model = m.domain == "step";
+        o << "| " << (first ? sp.name + " (" + describe(s, run) + (sp.role == RunRole::Calibration ? ", in-sample" : "") + ")" : "")
+          << " | " << ax(a) << " | " << method_label(m.method, s.compensation) << " | "
+          << (m.method == "none" ? fixed(st.std_before) : arrow(st.std_before, st.std_after)) << " | "
+          << (m.method == "none" ? "-" : verdict(st.std_before, st.std_after)) << " | "
+          << (m.method == "none" ? fixed(po.rms_before) : step_model ? "- (step domain)" : arrow(po.rms_before, po.rms_after))
+          << " | " << (m.method == "none" || step_model ? "-" : verdict(po.rms_before, po.rms_after)) << " | "
+          << (m.method == "none"   ? fixed(m.err_std_before)
+              : step_model         ? "-"
+                                   : arrow(m.err_std_before, m.err_std_after) + " (" +
+                                         verdict(m.err_std_before, m.err_std_after) + ")")
+          << " |\n";
+        first = false;
+      }
+    }
+  }
+  o << "\n";
+}
+
+// One line per evaluation run and axis: each method's verdict in both metrics.
+void markdown_transfer(std::ostringstream& o, const MicrostepResults& r) {
+  const MicrostepScenario& s = r.scenario;
+  std::vector<std::string> methods;
+  for (const auto& m : s.compensation.methods)
+    if ((r.x_models && r.x_models->models.count(m)) || (r.y_models && r.y_models->models.count(m))) methods.push_back(m);
+  bool any = false;
+  for (const auto& run : r.runs) any = any || run.measured.spec.role == RunRole::Evaluation;
+  if (!any || methods.empty()) return;
+  o << "## Transfer of the reference runs' formulas: helps or hurts\n\n";
+  o << "Each cell, against no correction: the seed's metric std(DX) / the true RMS position error / the true "
+       "error with its mean removed (\"-\": a step-domain model does not correct positions). The RMS includes "
+       "the constant offset of the insensitive strip, which every position model calibrated against the truth "
+       "removes; the third verdict is about the pixel-periodic error alone.\n\n| run (what differs) | axis |";
+  for (const auto& m : methods) o << ' ' << method_label(m, s.compensation) << " |";
+  o << "\n|---|---|";
+  for (std::size_t i = 0; i < methods.size(); ++i) o << "---|";
+  o << "\n";
+  for (const auto& run : r.runs) {
+    if (run.measured.spec.role != RunRole::Evaluation) continue;
+    for (Axis a : {Axis::X, Axis::Y}) {
+      if (!run.axis(a)) continue;
+      o << "| " << run.measured.spec.name << " (" << describe(s, run) << ") | " << ax(a) << " |";
+      for (const auto& m : methods) {
+        const MethodResult* res = r.result(run.measured.spec.name, a, m);
+        if (!res) {
+          o << " n/a |";
+          continue;
+        }
+        const auto& st = res->metrics.step;
+        const auto& po = res->metrics.position;
+        o << ' ' << verdict(st.std_before, st.std_after) << " / "
+          << (po.available ? verdict(po.rms_before, po.rms_after) + " / " + verdict(res->err_std_before, res->err_std_after)
+                           : std::string("-"))
+          << " |";
+      }
+      o << "\n";
+    }
+  }
+  o << "\n";
+}
+
+void markdown_findings(std::ostringstream& o, const MicrostepResults& r) {
+  const MicrostepScenario& s = r.scenario;
+  o << "## Findings (generated from the numbers above)\n\n";
+  // Seed metric vs true error for the integrated polynomial at the reference.
+  for (const AxisModels* am : {r.models(Axis::X), r.models(Axis::Y)}) {
+    if (!am) continue;
+    // Pixel locking: steps on which the centroid hardly moves.
+    const analysis::AxisSeries* ref = r.find(am->reference)->axis(am->axis);
+    int locked = 0;
+    for (double d : ref->dx) locked += std::abs(d) < 0.2 * std::abs(ref->mean_dx);
+    if (locked > 0)
+      o << "- " << am->reference << " (" << ax(am->axis) << "): " << percent(double(locked) / double(ref->steps()))
+        << " of the steps move the centroid by less than 20% of the mean step: it is locked to a pixel there. "
+        << "While locked the measured coordinate says nothing about where the star is, so no correction "
+        << (am->axis == Axis::X ? "x - e(UX)" : "y - e(UY)")
+        << " of single centroids can remove that part of the error; a cut in std(DX) overstates what "
+           "the correction does to the position.\n";
+    const MethodResult* p = r.result(am->reference, am->axis, "polynomial");
+    const MethodResult* i = r.result(am->reference, am->axis, "integrated");
+    if (p && i && i->metrics.position.available)
+      o << "- " << am->reference << " (" << ax(am->axis) << "): the seed's metric improves by "
+        << percent(p->metrics.step.improvement) << " with the polynomial, the true RMS position error by "
+        << percent(i->metrics.position.improvement) << " with the same polynomial integrated into a position "
+        << "correction (σ " << fixed(i->err_std_before) << " → " << fixed(i->err_std_after) << " px).\n";
+  }
+  // Best method per evaluation run and metric.
+  for (const auto& run : r.runs) {
+    if (run.measured.spec.role != RunRole::Evaluation) continue;
+    for (Axis a : {Axis::X, Axis::Y}) {
+      if (!run.axis(a)) continue;
+      const MethodResult *best_step = nullptr, *best_pos = nullptr;
+      std::vector<std::string> hurt;
+      for (const auto& m : r.results) {
+        if (m.run != run.measured.spec.name || m.axis != a || m.method == "none") continue;
+        if (!best_step || m.metrics.step.std_after < best_step->metrics.step.std_after) best_step = &m;
+        if (m.metrics.position.available &&
+            (!best_pos || m.metrics.position.rms_after < best_pos->metrics.position.rms_after))
+          best_pos = &m;
+        if (verdict(m.metrics.step.std_before, m.metrics.step.std_after) == "hurts" ||
+            (m.metrics.position.available && verdict(m.metrics.position.rms_before, m.metrics.position.rms_after) == "hurts"))
+          hurt.push_back(m.method);
+      }
+      if (!best_step) continue;
+      o << "- " << run.measured.spec.name << " (" << ax(a) << "): best seed metric "
+        << method_label(best_step->method, s.compensation) << " (" << fixed(best_step->metrics.step.std_after) << " px)";
+      if (best_pos)
+        o << ", best RMS error " << method_label(best_pos->method, s.compensation) << " ("
+          << fixed(best_pos->metrics.position.rms_after) << " px, before " << fixed(best_pos->metrics.position.rms_before) << ")";
+      if (!hurt.empty()) {
+        o << "; hurts in at least one metric:";
+        for (const auto& h : hurt) o << " " << h;
+      }
+      o << ".\n";
+    }
+  }
+  // Step-domain formulas are tied to the step they were fitted at (DX ~ step e').
+  for (const auto& run : r.runs) {
+    for (Axis a : {Axis::X, Axis::Y}) {
+      const analysis::AxisSeries* sr = run.axis(a);
+      const AxisModels* am = r.models(a);
+      if (!sr || !am || run.measured.spec.name == am->reference) continue;
+      const analysis::AxisSeries* ref = r.find(am->reference)->axis(a);
+      const double ratio = sr->mean_dx / ref->mean_dx;
+      if (std::abs(ratio - 1) > 0.1)
+        o << "- " << run.measured.spec.name << " (" << ax(a) << "): its step is " << fixed(sr->mean_dx) << " px, "
+          << fixed(ratio, 2) << " x the reference's " << fixed(ref->mean_dx)
+          << " px; a step-domain formula predicts DX at the reference's step (DX ~ step x e'(UX)), so here its "
+          << "prediction is off by about a factor " << fixed(1 / ratio, 2) << " (the seed applies it unchanged).\n";
+    }
+  }
+  // Noise floor from the turntable.
+  const optics::Camera cam(s.base.camera);
+  const double tt = std::sqrt(2.0) * s.microstep.turntable_error_arcsec / cam.plate_scale(0, 0).radial_arcsec_per_px;
+  o << "- Floor of std(DX) from the turntable error alone: sqrt(2) x " << fixed(s.microstep.turntable_error_arcsec, 2)
+    << "\" = " << fixed(tt) << " px on axis; no compensation can go below it.\n";
+  const auto& d = s.base.detector.response;
+  if (d.placement == detector::FillPlacement::InsensitiveLeft || d.placement == detector::FillPlacement::InsensitiveRight) {
+    if (const MethodResult* n = r.result(s.compensation.reference_x, Axis::X, "none"))
+      o << "- Mean x error at " << s.compensation.reference_x << ": " << fixed(n->metrics.position.mean_before)
+        << " px. The insensitive strip puts each pixel's response centre " << fixed((1 - d.fill_x) / 2, 3)
+        << " px off its geometric centre, and Eq. 1 uses the geometric centres, so the centroid sits on the "
+           "insensitive side of the light centre (-(1 - fill_x)/2 for a strip on the left).\n";
+  }
+  o << "\n";
+}
+
+void markdown_notes(std::ostringstream& o, const MicrostepResults& r) {
+  std::vector<std::string> notes;
+  for (const AxisModels* am : {r.models(Axis::X), r.models(Axis::Y)}) {
+    if (!am) continue;
+    for (const auto& n : am->notes) notes.push_back(n);
+    if (!am->calibration_runs.empty()) {
+      std::string runs;
+      for (const auto& c : am->calibration_runs) runs += (runs.empty() ? "" : ", ") + c;
+      notes.push_back("fourier2d (" + ax(am->axis) + ") calibrated on " + runs);
+    }
+  }
+  for (const auto& run : r.runs) {
+    int failed = 0;
+    for (const auto& p : run.measured.positions) failed += p.frames_failed;
+    if (failed > 0)
+      notes.push_back("run " + run.measured.spec.name + ": " + std::to_string(failed) +
+                      " frames gave no centroid and were left out of their position's mean");
+    if (run.measured.source != "simulated")
+      notes.push_back("run " + run.measured.spec.name + ": frames from " + run.measured.source);
+  }
+  if (notes.empty()) return;
+  o << "## Notes\n\n";
+  for (const auto& n : notes) o << "- " << n << "\n";
+  o << "\n";
+}
+
+// ---- CSV ----------------------------------------------------------------------------
+
+std::string csv_num(double v) { return std::isfinite(v) ? round_trip(v) : ""; }
+
+std::string run_csv(const StudyRun& r) {
+  std::ostringstream o;
+  o << "# run " << r.measured.spec.name << " (" << r.measured.source << "); px, 0-based, pixel centre at integer; "
+    << "dx_i = x_{i+1} - x_i, DX = dx - mean(dx), UX = x - floor(x) (Hu 2017 Eq. 6-8)\n";
+  o << "position,angle_x_deg,angle_y_deg,true_x,true_y,mean_x,mean_y,stderr_x,stderr_y,frames_ok,frames_failed,flux,"
+       "ux,uy,dx,DX,dy,DY,err_x,err_y\n";
+  const auto& P = r.measured.positions;
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    const auto& p = P[i];
+    o << p.position << ',' << round_trip(p.angle_x_deg) << ',' << round_trip(p.angle_y_deg) << ',' << round_trip(p.true_x)
+      << ',' << round_trip(p.true_y) << ',' << round_trip(p.mean_x) << ',' << round_trip(p.mean_y) << ','
+      << round_trip(p.stderr_x) << ',' << round_trip(p.stderr_y) << ',' << p.frames_ok << ',' << p.frames_failed << ','
+      << round_trip(p.flux) << ',' << round_trip(analysis::subpixel(p.mean_x)) << ','
+      << round_trip(analysis::subpixel(p.mean_y)) << ',';
+    const bool step = i + 1 < P.size();
+    o << (r.x && step ? round_trip(r.x->dx[i]) : "") << ',' << (r.x && step ? round_trip(r.x->DX[i]) : "") << ','
+      << (r.y && step ? round_trip(r.y->dx[i]) : "") << ',' << (r.y && step ? round_trip(r.y->DX[i]) : "") << ','
+      << round_trip(p.mean_x - p.true_x) << ',' << round_trip(p.mean_y - p.true_y) << '\n';
+  }
+  return o.str();
+}
+
+std::string fitted_on(const MicrostepResults& r, Axis a, const std::string& method) {
+  const AxisModels* m = r.models(a);
+  if (!m || method == "none") return "";
+  if (method != "fourier2d") return m->reference;
+  std::string s;
+  for (const auto& c : m->calibration_runs) s += (s.empty() ? "" : " ") + c;
+  return s;
+}
+
+std::string metrics_csv(const MicrostepResults& r) {
+  std::ostringstream o;
+  o << "# every run x axis x method; std(DX) is the seed's metric (Hu 2017 Eq. 11), errors against the truth (px)\n";
+  o << "run,role,axis,method,domain,fitted_on,std_dx_before_px,std_dx_after_px,improvement,rms_err_before_px,"
+       "rms_err_after_px,rms_improvement,mean_err_before_px,mean_err_after_px,err_std_before_px,err_std_after_px\n";
+  for (const auto& m : r.results) {
+    const StudyRun* run = r.find(m.run);
+    const auto& st = m.metrics.step;
+    const auto& po = m.metrics.position;
+    o << m.run << ',' << (run->measured.spec.role == RunRole::Calibration ? "calibration" : "evaluation") << ','
+      << ax(m.axis) << ',' << m.method << ',' << m.domain << ',' << io::csv_field(fitted_on(r, m.axis, m.method)) << ','
+      << csv_num(st.std_before) << ',' << csv_num(st.std_after) << ',' << csv_num(st.improvement) << ','
+      << csv_num(po.rms_before) << ',' << csv_num(po.rms_after) << ',' << csv_num(po.improvement) << ','
+      << csv_num(po.mean_before) << ',' << csv_num(po.mean_after) << ',' << csv_num(m.err_std_before) << ','
+      << csv_num(m.err_std_after) << '\n';
+  }
+  return o.str();
+}
+
+std::string table1_csv(const MicrostepResults& r) {
+  std::ostringstream o;
+  o << "# Hu 2017 Table 1: simulated and seed (std of DX, px)\n";
+  o << "row,run,axis,before_sim,before_seed,poly_after_sim,poly_after_seed,poly_improvement_sim,"
+       "poly_improvement_seed,sine_after_sim,sine_after_seed,sine_improvement_sim,sine_improvement_seed\n";
+  for (const auto& row : table1_rows(r)) {
+    const SeedRow& sd = kSeed[row.seed];
+    const bool seed_here = !(row.seed == 2 && row.axis == Axis::Y);
+    auto sd_or = [&](double v) { return seed_here ? csv_num(v) : std::string(); };
+    o << io::csv_field(row.label) << ',' << row.run << ',' << ax(row.axis) << ','
+      << csv_num(row.none->metrics.step.std_before) << ',' << sd_or(sd.before) << ',' << csv_num(std_after(row.poly))
+      << ',' << sd_or(sd.poly_after) << ',' << csv_num(impr(row.poly)) << ',' << sd_or(sd.poly_improvement) << ','
+      << csv_num(std_after(row.sine)) << ',' << sd_or(sd.sine_after) << ',' << csv_num(impr(row.sine)) << ','
+      << sd_or(sd.sine_improvement) << '\n';
+  }
+  return o.str();
+}
+
+std::string transfer_csv(const MicrostepResults& r) {
+  std::ostringstream o;
+  o << "# the reference runs' formulas applied to the evaluation runs; verdict: after/before < 0.98 helps, > 1.02 hurts\n";
+  o << "run,description,axis,method,std_dx_before_px,std_dx_after_px,seed_metric,rms_err_before_px,rms_err_after_px,"
+       "true_error,err_std_before_px,err_std_after_px,periodic_error\n";
+  for (const auto& m : r.results) {
+    const StudyRun* run = r.find(m.run);
+    if (run->measured.spec.role != RunRole::Evaluation || m.method == "none") continue;
+    const auto& st = m.metrics.step;
+    const auto& po = m.metrics.position;
+    o << m.run << ',' << io::csv_field(describe(r.scenario, *run)) << ',' << ax(m.axis) << ',' << m.method << ','
+      << csv_num(st.std_before) << ',' << csv_num(st.std_after) << ',' << verdict(st.std_before, st.std_after) << ','
+      << csv_num(po.rms_before) << ',' << csv_num(po.rms_after) << ','
+      << (po.available ? verdict(po.rms_before, po.rms_after) : "-") << ',' << csv_num(m.err_std_before) << ','
+      << csv_num(m.err_std_after) << ',' << (po.available ? verdict(m.err_std_before, m.err_std_after) : "-") << '\n';
+  }
+  return o.str();
+}
+
+// ---- JSON -----------------------------------------------------------------------------
+
+json report_json(const MicrostepResults& r, const analysis::Provenance& prov) {
+  json j;
+  j["format"] = "starsim.microstep_report";
+  j["version"] = 1;
+  j["scenario"] = r.scenario.base.file;
+  j["convention"] = analysis::kSubpixelConvention;
+  j["table1"] = json::array();
+  for (const auto& row : table1_rows(r)) {
+    const SeedRow& sd = kSeed[row.seed];
+    const bool seed_here = !(row.seed == 2 && row.axis == Axis::Y);
+    json t;
+    t["row"] = row.label;
+    t["run"] = row.run;
+    t["axis"] = ax(row.axis);
+    t["simulated"] = {{"before", jnum(row.none->metrics.step.std_before)},
+                      {"polynomial_after", jnum(std_after(row.poly))},
+                      {"polynomial_improvement", jnum(impr(row.poly))},
+                      {"sine_after", jnum(std_after(row.sine))},
+                      {"sine_improvement", jnum(impr(row.sine))}};
+    if (seed_here)
+      t["seed"] = {{"before", jnum(sd.before)},
+                   {"polynomial_after", jnum(sd.poly_after)},
+                   {"polynomial_improvement", jnum(sd.poly_improvement)},
+                   {"sine_after", jnum(sd.sine_after)},
+                   {"sine_improvement", jnum(sd.sine_improvement)}};
+    j["table1"].push_back(t);
+  }
+  j["runs"] = json::array();
+  for (const auto& run : r.runs) {
+    const auto& m = run.measured;
+    j["runs"].push_back({{"name", m.spec.name},
+                         {"role", m.spec.role == RunRole::Calibration ? "calibration" : "evaluation"},
+                         {"source", m.source},
+                         {"description", describe(r.scenario, run)},
+                         {"positions", m.positions.size()},
+                         {"step_x_px", m.step_x_px},
+                         {"step_y_px", m.step_y_px},
+                         {"saturated_frames", m.saturated_frames}});
+  }
+  j["results"] = json::array();
+  for (const auto& m : r.results) {
+    json e = analysis::to_json(m.metrics);
+    e["run"] = m.run;
+    e["axis"] = ax(m.axis);
+    e["method"] = m.method;
+    e["domain"] = m.domain;
+    e["fitted_on"] = fitted_on(r, m.axis, m.method);
+    e["position"]["err_std_before_px"] = jnum(m.err_std_before);
+    e["position"]["err_std_after_px"] = jnum(m.err_std_after);
+    j["results"].push_back(e);
+  }
+  j["models"] = json::object();
+  j["notes"] = json::array();
+  for (const AxisModels* am : {r.models(Axis::X), r.models(Axis::Y)}) {
+    if (!am) continue;
+    for (const auto& [name, model] : am->models) j["models"][ax(am->axis)][name] = analysis::to_json(*model, prov);
+    for (const auto& n : am->notes) j["notes"].push_back(n);
+  }
+  j["timing_s"] = {{"measure", r.seconds_measure}, {"fit_and_evaluate", r.seconds_fit}};
+  return j;
+}
+
+// ---- plots ------------------------------------------------------------------------------
+
+std::vector<double> grid(int n) {
+  std::vector<double> u(std::size_t(n) + 1);
+  for (int i = 0; i <= n; ++i) u[std::size_t(i)] = double(i) / n * (1.0 - 1e-9);
+  return u;
+}
+
+void write_plots(const MicrostepResults& r, io::OutputDir& out) {
+  const CompensationSettings& c = r.scenario.compensation;
+  for (const auto& run : r.runs) {
+    for (Axis a : {Axis::X, Axis::Y}) {
+      const analysis::AxisSeries* s = run.axis(a);
+      const AxisModels* am = r.models(a);
+      if (!s) continue;
+      const std::string base = "plots/" + run.measured.spec.name + "_" + ax(a);
+      const std::string U = a == Axis::X ? "UX" : "UY", D = a == Axis::X ? "DX" : "DY";
+      const std::vector<double> ux(s->ux.begin(), s->ux.begin() + std::ptrdiff_t(s->steps()));
+      // DX against UX with the fitted curves (Hu 2017 Fig. 4, 6).
+      PlotSpec p1;
+      p1.title = run.measured.spec.name + ": " + D + " vs " + U + " with the reference fits";
+      p1.x_label = U + " (sub-pixel coordinate of the step's start)";
+      p1.y_label = D + " = dx - mean(dx) (px)";
+      p1.x_min = 0.0;
+      p1.x_max = 1.0;
+      p1.series.push_back({D + " measured", ux, s->DX, PlotSeries::Style::Markers, "#1f77b4"});
+      PlotSpec p2;
+      p2.title = run.measured.spec.name + ": residual after compensation, dx_c = P(" + U + ") - " + D;
+      p2.x_label = p1.x_label;
+      p2.y_label = "dx_c (px)";
+      p2.x_min = 0.0;
+      p2.x_max = 1.0;
+      p2.series.push_back({"no correction (-" + D + ")", ux, {}, PlotSeries::Style::Markers, "#1f77b4"});
+      for (double v : s->DX) p2.series.back().y.push_back(-v);
+      PlotSpec p3;
+      p3.title = run.measured.spec.name + ": position error vs " + U;
+      p3.x_label = U + " of the measured centroid";
+      p3.y_label = "measured - true (px)";
+      p3.x_min = 0.0;
+      p3.x_max = 1.0;
+      p3.series.push_back({"no correction", s->ux, s->error, PlotSeries::Style::Markers, "#1f77b4"});
+      int k = 0;
+      if (am) {
+        const auto g = grid(400);
+        for (const std::string& method : c.methods) {
+          const auto it = am->models.find(method);
+          if (it == am->models.end()) continue;
+          const auto& model = *it->second;
+          const std::string color = kColors[k++ % 7];
+          const std::string label = method_label(method, c);
+          if (model.domain() == analysis::Domain::Step) {
+            PlotSeries curve{label, g, {}, PlotSeries::Style::Line, color};
+            for (double u : g) curve.y.push_back(model.evaluate(u));
+            p1.series.push_back(curve);
+            PlotSeries res{label, ux, {}, PlotSeries::Style::Markers, color};
+            for (std::size_t i = 0; i < ux.size(); ++i) res.y.push_back(model.evaluate(ux[i]) - s->DX[i]);
+            p2.series.push_back(res);
+          } else {
+            const std::vector<double> xc = analysis::corrected_positions(model, *s);
+            PlotSeries e{label, s->ux, {}, PlotSeries::Style::Markers, color};
+            for (std::size_t i = 0; i < xc.size(); ++i) e.y.push_back(xc[i] - s->truth[i]);
+            p3.series.push_back(e);
+          }
+        }
+      }
+      io::write_text_atomic(out.path(base + "_dx_vs_ux.svg"), render_svg(p1));
+      io::write_text_atomic(out.path(base + "_residuals.svg"), render_svg(p2));
+      io::write_text_atomic(out.path(base + "_position_error.svg"), render_svg(p3));
+    }
+  }
+}
+
+}  // namespace
+
+const SeedRow& seed_table1(int row) { return kSeed[std::clamp(row, 0, 2)]; }
+
+analysis::Provenance model_provenance(const MicrostepScenario& s) {
+  analysis::Provenance p;
+  p.centroider = analysis::to_json(s.centroid.params);
+  p.centroider["threshold_rule"] = s.centroid.threshold == ThresholdRule::Fixed    ? "fixed"
+                                   : s.centroid.threshold == ThresholdRule::KSigma ? "k_sigma"
+                                                                                    : "none";
+  if (s.centroid.threshold == ThresholdRule::KSigma) p.centroider["k_sigma"] = s.centroid.k_sigma;
+  p.centroider["roi_half_px"] = s.centroid.roi_half_px;
+  p.scenario = {{"file", s.base.file},
+                {"reference_x", s.compensation.reference_x},
+                {"reference_y", s.compensation.reference_y},
+                {"text", s.base.text}};
+  return p;
+}
+
+std::string microstep_markdown(const MicrostepResults& r) {
+  std::ostringstream o;
+  markdown_header(o, r);
+  markdown_table1(o, r);
+  markdown_transfer(o, r);
+  markdown_methods(o, r);
+  markdown_findings(o, r);
+  markdown_notes(o, r);
+  o << "Measured in " << fixed(r.seconds_measure, 2) << " s, fitted and evaluated in " << fixed(r.seconds_fit, 3)
+    << " s.\n";
+  return o.str();
+}
+
+std::string write_microstep_report(const MicrostepResults& r, const std::string& out_dir) {
+  const std::string md = microstep_markdown(r);
+  const analysis::Provenance prov = model_provenance(r.scenario);
+  io::OutputDir out(out_dir);
+  io::write_text_atomic(out.path("report.md"), md);
+  io::write_text_atomic(out.path("report.json"), report_json(r, prov).dump(2) + "\n");
+  io::write_text_atomic(out.path("table1.csv"), table1_csv(r));
+  io::write_text_atomic(out.path("metrics.csv"), metrics_csv(r));
+  io::write_text_atomic(out.path("transfer.csv"), transfer_csv(r));
+  io::write_text_atomic(out.path("scenario.toml"), r.scenario.base.text);
+  for (const auto& run : r.runs) io::write_text_atomic(out.path("runs/" + run.measured.spec.name + ".csv"), run_csv(run));
+  std::map<std::string, analysis::CorrectionSet> sets;
+  for (const AxisModels* am : {r.models(Axis::X), r.models(Axis::Y)}) {
+    if (!am) continue;
+    for (const auto& [name, model] : am->models) {
+      io::write_text_atomic(out.path("models/" + ax(am->axis) + "_" + name + ".json"),
+                            analysis::to_json(*model, prov).dump(2) + "\n");
+      if (model->domain() == analysis::Domain::Position) (am->axis == Axis::X ? sets[name].x : sets[name].y) = model;
+    }
+  }
+  for (const auto& [name, set] : sets)
+    io::write_text_atomic(out.path("models/correction_" + name + ".json"), analysis::to_json(set, prov).dump(2) + "\n");
+  if (r.scenario.report.plots) write_plots(r, out);
+  out.commit();
+  return md;
+}
+
+std::string run_microstep(const MicrostepScenario& s, const std::string& out_dir) {
+  return write_microstep_report(compute_microstep(s), out_dir);
+}
+
+}  // namespace starsim::experiments

@@ -1,0 +1,191 @@
+// The compensation study (microstep_study.h): measure, fit, evaluate.
+#include "starsim/experiments/microstep_study.h"
+
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <set>
+
+#include "starsim/analysis/compensation_fourier2d.h"
+#include "starsim/analysis/compensation_integrated.h"
+#include "starsim/analysis/compensation_series.h"
+#include "starsim/core/error.h"
+
+namespace starsim::experiments {
+
+namespace {
+
+using analysis::Axis;
+
+std::string axis_str(Axis a) { return analysis::axis_name(a); }
+
+// An analysis ParamError as a one-line InputError about a scenario key.
+[[noreturn]] void fit_error(const MicrostepScenario& s, const ParamError& e, const std::string& what) {
+  const std::string k = e.key();
+  const std::string key = k == "order" || k == "harmonics" || k == "harmonics_u" || k == "harmonics_v" || k == "form"
+                              ? "compensation." + k
+                              : "compensation.methods";
+  throw InputError(s.base.file + ": key '" + key + "': " + what + ": " + e.reason());
+}
+
+analysis::SeriesFitParams series(const std::string& method, const CompensationSettings& c) {
+  analysis::SeriesFitParams p;
+  p.method = method;
+  p.order = c.order;
+  p.harmonics = c.harmonics;
+  return p;
+}
+
+AxisModels fit_axis(const MicrostepScenario& s, const std::vector<StudyRun>& runs, Axis axis,
+                    const std::string& reference) {
+  const CompensationSettings& c = s.compensation;
+  AxisModels m;
+  m.axis = axis;
+  m.reference = reference;
+  const StudyRun* ref = nullptr;
+  for (const auto& r : runs)
+    if (r.measured.spec.name == reference) ref = &r;
+  const analysis::AxisSeries& R = *ref->axis(axis);
+  const std::string what = "fitting run '" + reference + "' (" + axis_str(axis) + ")";
+  std::shared_ptr<const analysis::SeriesModel> poly;
+  try {
+    for (const char* method : {"polynomial", "sine", "fourier"}) {
+      if (!c.wants(method) && !(std::string(method) == "polynomial" && c.wants("integrated"))) continue;
+      auto model = analysis::fit_step_model(R, series(method, c));
+      if (std::string(method) == "polynomial") poly = model;
+      if (c.wants(method)) m.models[method] = model;
+    }
+    if (c.wants("position")) m.models["position"] = analysis::fit_position_model(R, series("fourier", c));
+  } catch (const ParamError& e) {
+    fit_error(s, e, what);
+  }
+  if (c.wants("integrated")) {
+    analysis::IntegrationParams ip;
+    ip.form = c.form;
+    ip.constant = "calibration";  // c from the reference run's truth (the lab's commanded angles)
+    try {
+      m.models["integrated"] = analysis::integrate_step_model(poly, ip, &R);
+    } catch (const ParamError& e) {
+      if (e.key() != "form" || ip.form == "linear") fit_error(s, e, what + ", integrating the polynomial");
+      m.notes.push_back("integrated (" + axis_str(axis) + "): the form \"" + ip.form +
+                        "\" was rejected (" + e.reason() + "); used form \"linear\" instead");
+      ip.form = "linear";
+      try {
+        m.models["integrated"] = analysis::integrate_step_model(poly, ip, &R);
+      } catch (const ParamError& e2) {
+        fit_error(s, e2, what + ", integrating the polynomial (linear form)");
+      }
+    }
+  }
+  if (c.wants("fourier2d")) {
+    std::vector<analysis::AxisSeries> cal;
+    for (const auto& r : runs) {
+      const RunAxes a = run_axes(r.measured.spec);
+      const bool pure = axis == Axis::X ? (a.x && !a.y) : (a.y && !a.x);
+      if (r.measured.spec.role == RunRole::Calibration && pure) {
+        cal.push_back(*r.axis(axis));
+        m.calibration_runs.push_back(r.measured.spec.name);
+      }
+    }
+    analysis::Fourier2dParams fp;
+    fp.harmonics_u = c.harmonics_u;
+    fp.harmonics_v = c.harmonics_v;
+    try {
+      m.models["fourier2d"] = analysis::fit_fourier2d(cal, fp);
+    } catch (const ParamError& e) {  // the calibration data cannot support the 2-D model: say so
+      m.calibration_runs.clear();
+      m.notes.push_back("fourier2d (" + axis_str(axis) + ") not fitted: " + e.reason() +
+                        " (add calibration runs at more sub-pixel offsets across the motion)");
+    }
+  }
+  return m;
+}
+
+double err_std(const std::vector<double>& x, const std::vector<double>& truth) {
+  std::vector<double> e(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) e[i] = x[i] - truth[i];
+  return analysis::sample_std(e);
+}
+
+}  // namespace
+
+std::string method_label(const std::string& m, const CompensationSettings& c) {
+  if (m == "none") return "none";
+  if (m == "polynomial") return "polynomial (seed, order " + std::to_string(c.order) + ")";
+  if (m == "sine") return "sine (Wei 2013)";
+  if (m == "fourier") return "Fourier K=" + std::to_string(c.harmonics);
+  if (m == "integrated") return "integrated polynomial";
+  if (m == "position") return "position fit (Fourier K=" + std::to_string(c.harmonics) + ")";
+  if (m == "fourier2d")
+    return "2-D (UX,UY) K=" + std::to_string(c.harmonics_u) + "x" + std::to_string(c.harmonics_v) + " (ours)";
+  return m;
+}
+
+const StudyRun* MicrostepResults::find(const std::string& run) const {
+  for (const auto& r : runs)
+    if (r.measured.spec.name == run) return &r;
+  return nullptr;
+}
+
+const MethodResult* MicrostepResults::result(const std::string& run, Axis a, const std::string& method) const {
+  for (const auto& r : results)
+    if (r.run == run && r.axis == a && r.method == method) return &r;
+  return nullptr;
+}
+
+MicrostepResults compute_microstep(const MicrostepScenario& s) {
+  MicrostepResults out;
+  out.scenario = s;
+  const auto t0 = std::chrono::steady_clock::now();
+  out.runs.resize(s.runs.size());
+  tbb::parallel_for(std::size_t(0), s.runs.size(), [&](std::size_t i) {
+    out.runs[i].measured = measure_run(s, s.runs[i]);
+  });
+  for (auto& r : out.runs) {
+    const RunAxes a = run_axes(r.measured.spec);
+    try {
+      if (a.x) r.x = analysis::analyse(r.measured.axis_run(Axis::X));
+      if (a.y) r.y = analysis::analyse(r.measured.axis_run(Axis::Y));
+    } catch (const ParamError& e) {
+      throw InputError(s.base.file + ": run '" + r.measured.spec.name + "' (" + r.measured.source +
+                       "): " + e.reason());
+    }
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  if (!s.compensation.reference_x.empty()) out.x_models = fit_axis(s, out.runs, Axis::X, s.compensation.reference_x);
+  if (!s.compensation.reference_y.empty()) out.y_models = fit_axis(s, out.runs, Axis::Y, s.compensation.reference_y);
+
+  for (const auto& r : out.runs) {
+    for (Axis axis : {Axis::X, Axis::Y}) {
+      const analysis::AxisSeries* series = r.axis(axis);
+      if (!series) continue;
+      MethodResult none;
+      none.run = r.measured.spec.name;
+      none.axis = axis;
+      none.method = "none";
+      none.domain = "-";
+      none.metrics = analysis::uncorrected_metrics(*series);
+      none.err_std_before = err_std(series->x, series->truth);
+      out.results.push_back(none);
+      const AxisModels* models = out.models(axis);
+      if (!models) continue;
+      for (const std::string& method : s.compensation.methods) {
+        const auto it = models->models.find(method);
+        if (it == models->models.end()) continue;
+        MethodResult mr = none;
+        mr.method = method;
+        mr.domain = analysis::domain_name(it->second->domain());
+        mr.metrics = analysis::evaluate(*it->second, *series);
+        if (it->second->domain() == analysis::Domain::Position)
+          mr.err_std_after = err_std(analysis::corrected_positions(*it->second, *series), series->truth);
+        out.results.push_back(mr);
+      }
+    }
+  }
+  const auto t2 = std::chrono::steady_clock::now();
+  out.seconds_measure = std::chrono::duration<double>(t1 - t0).count();
+  out.seconds_fit = std::chrono::duration<double>(t2 - t1).count();
+  return out;
+}
+
+}  // namespace starsim::experiments

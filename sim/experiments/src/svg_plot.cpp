@@ -1,0 +1,168 @@
+// SVG plots for the micro-step reports (svg_plot.h).
+#include "starsim/experiments/svg_plot.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+namespace starsim::experiments {
+
+namespace {
+
+std::string escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '&') o += "&amp;";
+    else if (c == '<') o += "&lt;";
+    else if (c == '>') o += "&gt;";
+    else if (c == '"') o += "&quot;";
+    else o += c;
+  }
+  return o;
+}
+
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f", v);
+  return b;
+}
+
+// Tick label with as many decimals as the step needs.
+std::string tick_label(double v, double step) {
+  const int dec = std::max(0, int(std::ceil(-std::log10(step) - 1e-9)));
+  char b[32];
+  std::snprintf(b, sizeof b, "%.*f", dec, std::abs(v) < 0.5 * step * 1e-6 ? 0.0 : v);
+  return b;
+}
+
+}  // namespace
+
+std::vector<double> nice_ticks(double lo, double hi, int target) {
+  if (!(hi > lo)) return {lo};
+  const double raw = (hi - lo) / std::max(1, target);
+  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = mag;  // the 1, 2, 5 x 10^k step nearest to raw (in ratio)
+  for (double m : {1.0, 2.0, 5.0, 10.0})
+    if (std::abs(std::log(m * mag / raw)) < std::abs(std::log(step / raw))) step = m * mag;
+  std::vector<double> t;
+  for (long long k = (long long)std::ceil(lo / step - 1e-9); double(k) * step <= hi + 1e-9 * step; ++k)
+    t.push_back(k == 0 ? 0.0 : double(k) * step);
+  return t;
+}
+
+std::string render_svg(const PlotSpec& p) {
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (const auto& s : p.series) {
+    if (s.x.size() != s.y.size()) throw std::invalid_argument("render_svg: series '" + s.label + "' x/y sizes differ");
+    for (std::size_t i = 0; i < s.x.size(); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+      x0 = std::min(x0, s.x[i]);
+      x1 = std::max(x1, s.x[i]);
+      y0 = std::min(y0, s.y[i]);
+      y1 = std::max(y1, s.y[i]);
+    }
+  }
+  if (x0 > x1) x0 = 0, x1 = 1, y0 = 0, y1 = 1;
+  if (p.x_min) x0 = *p.x_min;
+  if (p.x_max) x1 = *p.x_max;
+  if (p.y_min) y0 = *p.y_min;
+  if (p.y_max) y1 = *p.y_max;
+  if (!(x1 > x0)) x1 = x0 + 1;
+  if (!(y1 > y0)) {
+    const double d = std::max(1e-6, std::abs(y0) * 0.1);
+    y0 -= d;
+    y1 += d;
+  }
+  if (!p.y_min && !p.y_max) {  // 5% headroom
+    const double d = 0.05 * (y1 - y0);
+    y0 -= d;
+    y1 += d;
+  }
+  const double W = p.width_px, H = p.height_px;
+  const double L = 72, R = 16, T = 34, B = 48;  // margins
+  const double pw = W - L - R, ph = H - T - B;
+  auto X = [&](double v) { return L + (v - x0) / (x1 - x0) * pw; };
+  auto Y = [&](double v) { return T + (y1 - v) / (y1 - y0) * ph; };
+
+  std::ostringstream o;
+  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << p.width_px << "\" height=\"" << p.height_px
+    << "\" viewBox=\"0 0 " << p.width_px << ' ' << p.height_px << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
+  o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  o << "<text x=\"" << num(L + pw / 2) << "\" y=\"20\" text-anchor=\"middle\" font-size=\"13\">" << escape(p.title)
+    << "</text>\n";
+  // Grid, ticks and labels.
+  const auto xt = nice_ticks(x0, x1, 5), yt = nice_ticks(y0, y1, 6);
+  const double xs = xt.size() > 1 ? xt[1] - xt[0] : 1, ys = yt.size() > 1 ? yt[1] - yt[0] : 1;
+  o << "<g stroke=\"#e5e5e5\" stroke-width=\"1\">\n";
+  for (double v : xt) o << "<line x1=\"" << num(X(v)) << "\" y1=\"" << num(T) << "\" x2=\"" << num(X(v)) << "\" y2=\"" << num(T + ph) << "\"/>\n";
+  for (double v : yt) o << "<line x1=\"" << num(L) << "\" y1=\"" << num(Y(v)) << "\" x2=\"" << num(L + pw) << "\" y2=\"" << num(Y(v)) << "\"/>\n";
+  o << "</g>\n";
+  if (y0 < 0 && y1 > 0)
+    o << "<line x1=\"" << num(L) << "\" y1=\"" << num(Y(0)) << "\" x2=\"" << num(L + pw) << "\" y2=\"" << num(Y(0))
+      << "\" stroke=\"#999\" stroke-width=\"1\"/>\n";
+  o << "<rect x=\"" << num(L) << "\" y=\"" << num(T) << "\" width=\"" << num(pw) << "\" height=\"" << num(ph)
+    << "\" fill=\"none\" stroke=\"black\"/>\n";
+  for (double v : xt) {
+    o << "<line x1=\"" << num(X(v)) << "\" y1=\"" << num(T + ph) << "\" x2=\"" << num(X(v)) << "\" y2=\"" << num(T + ph + 5)
+      << "\" stroke=\"black\"/>\n";
+    o << "<text x=\"" << num(X(v)) << "\" y=\"" << num(T + ph + 17) << "\" text-anchor=\"middle\">" << tick_label(v, xs)
+      << "</text>\n";
+  }
+  for (double v : yt) {
+    o << "<line x1=\"" << num(L - 5) << "\" y1=\"" << num(Y(v)) << "\" x2=\"" << num(L) << "\" y2=\"" << num(Y(v))
+      << "\" stroke=\"black\"/>\n";
+    o << "<text x=\"" << num(L - 8) << "\" y=\"" << num(Y(v) + 4) << "\" text-anchor=\"end\">" << tick_label(v, ys)
+      << "</text>\n";
+  }
+  o << "<text x=\"" << num(L + pw / 2) << "\" y=\"" << num(H - 10) << "\" text-anchor=\"middle\">" << escape(p.x_label)
+    << "</text>\n";
+  o << "<text transform=\"translate(16 " << num(T + ph / 2) << ") rotate(-90)\" text-anchor=\"middle\">"
+    << escape(p.y_label) << "</text>\n";
+  // Data, clipped to the plot area.
+  o << "<clipPath id=\"area\"><rect x=\"" << num(L) << "\" y=\"" << num(T) << "\" width=\"" << num(pw)
+    << "\" height=\"" << num(ph) << "\"/></clipPath>\n<g clip-path=\"url(#area)\">\n";
+  for (const auto& s : p.series) {
+    if (s.style == PlotSeries::Style::Line) {
+      o << "<polyline fill=\"none\" stroke=\"" << escape(s.color) << "\" stroke-width=\"1.6\" points=\"";
+      bool first = true;
+      for (std::size_t i = 0; i < s.x.size(); ++i) {
+        if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+        o << (first ? "" : " ") << num(X(s.x[i])) << ',' << num(Y(s.y[i]));
+        first = false;
+      }
+      o << "\"/>\n";
+    } else {
+      o << "<g fill=\"" << escape(s.color) << "\">\n";
+      for (std::size_t i = 0; i < s.x.size(); ++i) {
+        if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+        o << "<circle cx=\"" << num(X(s.x[i])) << "\" cy=\"" << num(Y(s.y[i])) << "\" r=\"2.2\"/>\n";
+      }
+      o << "</g>\n";
+    }
+  }
+  o << "</g>\n";
+  // Legend (top right).
+  const double lx = L + pw - 8, ly = T + 8, lh = 15;
+  double lw = 0;
+  for (const auto& s : p.series) lw = std::max(lw, 6.2 * double(s.label.size()));
+  lw += 34;
+  o << "<rect x=\"" << num(lx - lw) << "\" y=\"" << num(ly) << "\" width=\"" << num(lw) << "\" height=\""
+    << num(lh * double(p.series.size()) + 6) << "\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#bbb\"/>\n";
+  for (std::size_t i = 0; i < p.series.size(); ++i) {
+    const auto& s = p.series[i];
+    const double yy = ly + 3 + lh * (double(i) + 0.5);
+    if (s.style == PlotSeries::Style::Line)
+      o << "<line x1=\"" << num(lx - lw + 6) << "\" y1=\"" << num(yy) << "\" x2=\"" << num(lx - lw + 24) << "\" y2=\""
+        << num(yy) << "\" stroke=\"" << escape(s.color) << "\" stroke-width=\"2\"/>\n";
+    else
+      o << "<circle cx=\"" << num(lx - lw + 15) << "\" cy=\"" << num(yy) << "\" r=\"3\" fill=\"" << escape(s.color)
+        << "\"/>\n";
+    o << "<text x=\"" << num(lx - lw + 30) << "\" y=\"" << num(yy + 4) << "\">" << escape(s.label) << "</text>\n";
+  }
+  o << "</svg>\n";
+  return o.str();
+}
+
+}  // namespace starsim::experiments

@@ -1,0 +1,304 @@
+// The micro-step driver: geometry, the analytic S-curve, frames on disk and
+// bad input (Hu 2017 section 3; physics.md sections 2-4).
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <sstream>
+
+#include "experiments_test_util.h"
+#include "starsim/analysis/compensation_metrics.h"
+#include "starsim/core/error.h"
+#include "starsim/experiments/microstep_run.h"
+#include "starsim/experiments/microstep_study.h"
+#include "starsim/io/fits.h"
+#include "starsim/io/frames.h"
+
+using namespace starsim;
+using namespace starsim::experiments;
+using starsim::experiments::test::fresh_dir;
+using starsim::experiments::test::small_scenario;
+
+namespace {
+
+// Centre-of-gravity bias of a pixel-integrated Gaussian, ff = 1, no window,
+// no threshold (physics.md section 4):
+//   bias(u) = sum_k (-1)^k / (pi k) exp(-2 pi^2 sigma^2 k^2) sin(2 pi k u).
+double analytic_bias(double u, double sigma) {
+  double b = 0;
+  for (int k = 1; k <= 40; ++k)
+    b += (k % 2 ? -1.0 : 1.0) / (M_PI * k) * std::exp(-2 * M_PI * M_PI * sigma * sigma * k * k) *
+         std::sin(2 * M_PI * k * u);
+  return b;
+}
+
+// The one-line InputError message of f(), or "" if it does not throw.
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string analytic_scenario(double sigma) {
+  std::ostringstream o;
+  o << R"([scene]
+seed = 3
+[camera]
+width_px = 2048
+height_px = 2048
+fov_x_deg = 18.0
+[psf]
+model = "gaussian"
+sigma_px = )" << sigma << R"(
+[detector]
+adc_bits = 16
+[microstep]
+electrons = 10000.0
+positions = 64
+frames_per_position = 1
+turntable_error_arcsec = 0.0
+window_px = 32
+image = "mean_electrons"
+[[microstep.run]]
+name = "x"
+direction_deg = 0.0
+start_ux = 0.05
+start_uy = 0.3
+[centroid]
+method = "cog"
+threshold = "none"
+)";
+  return o.str();
+}
+
+void write_text(const std::filesystem::path& p, const std::string& s) {
+  std::ofstream(p, std::ios::binary) << s;
+}
+
+}  // namespace
+
+TEST_CASE("a noise-free unthresholded centre of gravity follows the analytic S-curve series within 1e-6 px",
+          "[microstep][physics]") {
+  for (double sigma : {0.3, 0.4}) {
+    const MicrostepScenario s = parse_microstep_scenario(analytic_scenario(sigma), "analytic.toml");
+    const MeasuredRun m = simulate_run(s, s.runs[0]);
+    const analysis::AxisSeries series = analysis::analyse(m.axis_run(analysis::Axis::X));
+    std::vector<double> model(m.positions.size());
+    double max_bias = 0, max_dev = 0;
+    for (std::size_t i = 0; i < m.positions.size(); ++i) {
+      const auto& p = m.positions[i];
+      const double b = analytic_bias(p.true_x, sigma);
+      model[i] = p.true_x + b;
+      max_bias = std::max(max_bias, std::abs(b));
+      max_dev = std::max(max_dev, std::abs((p.mean_x - p.true_x) - b));
+    }
+    INFO("sigma " << sigma << ": max |bias| " << max_bias << " px, max deviation " << max_dev << " px");
+    CHECK(max_bias > (sigma < 0.35 ? 0.05 : 0.012));  // the curve is there (0.054, 0.0135 px)
+    CHECK(max_dev < 1e-6);
+    // DX (Eq. 6-7) of the measured run equals the differences of the series.
+    std::vector<double> dx(model.size() - 1);
+    double mean = 0;
+    for (std::size_t i = 0; i + 1 < model.size(); ++i) mean += dx[i] = model[i + 1] - model[i];
+    mean /= double(dx.size());
+    double max_dx = 0;
+    for (std::size_t i = 0; i < dx.size(); ++i) max_dx = std::max(max_dx, std::abs(series.DX[i] - (dx[i] - mean)));
+    CHECK(max_dx < 1e-6);
+    CHECK(analysis::sample_std(series.DX) > (sigma < 0.35 ? 0.005 : 0.001));
+  }
+}
+
+TEST_CASE("turntable errors are reproducible with the requested 1-sigma spread per axis", "[microstep]") {
+  const MicrostepScenario s =
+      parse_microstep_scenario(small_scenario("positions = 4000\nturntable_error_arcsec = 0.25\n"), "t.toml");
+  const auto a = trajectory(s, s.runs[0]), b = trajectory(s, s.runs[0]);
+  RunSpec other = s.runs[0];
+  other.index = 1;
+  const auto c = trajectory(s, other);
+  double sx = 0, sxx = 0, syy = 0;
+  int same = 0, differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const double ex = (a[i].actual_x_deg - a[i].commanded_x_deg) * 3600, ey = (a[i].actual_y_deg - a[i].commanded_y_deg) * 3600;
+    sx += ex;
+    sxx += ex * ex;
+    syy += ey * ey;
+    same += a[i].actual_x_deg == b[i].actual_x_deg && a[i].actual_y_deg == b[i].actual_y_deg;
+    differ += a[i].actual_x_deg != c[i].actual_x_deg;
+    if (i > 0) CHECK(a[i].commanded_x_deg - a[i - 1].commanded_x_deg == Approx(1.0 / 3600).epsilon(1e-9));
+  }
+  const double n = double(a.size());
+  CHECK(same == int(a.size()));
+  CHECK(differ == int(a.size()));
+  // std of n normal draws: relative standard error 1/sqrt(2n) = 1.1%; allow 5 of them.
+  CHECK(std::sqrt(sxx / n) == Approx(0.25).epsilon(5 / std::sqrt(2 * n)));
+  CHECK(std::sqrt(syy / n) == Approx(0.25).epsilon(5 / std::sqrt(2 * n)));
+  CHECK(std::abs(sx / n) < 5 * 0.25 / std::sqrt(n));
+}
+
+TEST_CASE("start_ux and start_uy put the first true position at the requested sub-pixel coordinates",
+          "[microstep]") {
+  const MicrostepScenario s = parse_microstep_scenario(
+      small_scenario("turntable_error_arcsec = 0.0\npositions = 5\n", R"(
+[[microstep.run]]
+name = "edge"
+tilt_deg = 8.0
+direction_deg = 90.0
+start_ux = 0.125
+start_uy = 0.875
+)"),
+      "s.toml");
+  const auto t = trajectory(s, s.runs[0]);
+  const optics::Camera cam(s.base.camera);
+  const auto p = cam.project(t[0].actual_x_deg, t[0].actual_y_deg);
+  CHECK(p.x_px - std::floor(p.x_px) == Approx(0.125).margin(1e-9));
+  CHECK(p.y_px - std::floor(p.y_px) == Approx(0.875).margin(1e-9));
+  CHECK(p.y_px > 1900.0);  // 8 deg along y: 1023.5 + 6465 tan 8 deg
+  const auto q = cam.project(t[1].actual_x_deg, t[1].actual_y_deg);
+  // One arcsec along y at 8 deg: the radial plate scale there (31.28"/px).
+  CHECK(q.y_px - p.y_px == Approx(1.0 / cam.plate_scale(0.0, 8.0).radial_arcsec_per_px).epsilon(1e-4));
+  CHECK(q.x_px == Approx(p.x_px).margin(1e-9));
+}
+
+TEST_CASE("frames written to disk and analysed from disk give the in-memory numbers bit for bit",
+          "[microstep][io]") {
+  const std::string text = small_scenario("positions = 12\nframes_per_position = 3\n");
+  const MicrostepScenario s = parse_microstep_scenario(text, "disk.toml");
+  const MeasuredRun mem = simulate_run(s, s.runs[0]);
+  for (const std::string fmt : {"fits", "png", "exr"}) {
+    const auto dir = fresh_dir("disk_" + fmt);
+    const auto csv = write_run_frames(s, s.runs[0], dir, fmt);
+    // The files hold exactly the rendered frames, origin included.
+    const auto traj = trajectory(s, s.runs[0]);
+    const auto frames = render_position(s, s.runs[0], traj, 4);
+    ImageF f = io::read_frame(dir / ("p004_f02." + fmt));
+    REQUIRE(f.width() == frames[2].width());
+    CHECK(std::equal(f.pixels().begin(), f.pixels().end(), frames[2].pixels().begin()));
+    const MeasuredRun disk = measure_run_from_disk(s, s.runs[0], csv);
+    REQUIRE(disk.positions.size() == mem.positions.size());
+    for (std::size_t i = 0; i < mem.positions.size(); ++i) {
+      INFO(fmt << " position " << i);
+      const auto &a = mem.positions[i], &b = disk.positions[i];
+      CHECK(a.mean_x == b.mean_x);
+      CHECK(a.mean_y == b.mean_y);
+      CHECK(a.stderr_x == b.stderr_x);
+      CHECK(a.stderr_y == b.stderr_y);
+      CHECK(a.true_x == b.true_x);
+      CHECK(a.true_y == b.true_y);
+      CHECK(a.frames_ok == b.frames_ok);
+    }
+    if (fmt == "fits") {
+      // The same through the scenario: frames_csv replaces the simulation.
+      const std::string disk_text =
+          small_scenario("positions = 12\nframes_per_position = 3\n",
+                         "[[microstep.run]]\nname = \"cal\"\nrole = \"calibration\"\nframes_csv = \"" + csv.string() + "\"\n");
+      const MicrostepResults rd = compute_microstep(parse_microstep_scenario(disk_text, "d.toml"));
+      const MicrostepResults rm = compute_microstep(s);
+      for (const char* method : {"none", "polynomial", "sine", "integrated", "position"}) {
+        INFO(method);
+        const MethodResult* a = rm.result("cal", analysis::Axis::X, method);
+        const MethodResult* b = rd.result("cal", analysis::Axis::X, method);
+        REQUIRE(a);
+        REQUIRE(b);
+        CHECK(a->metrics.step.std_before == b->metrics.step.std_before);
+        CHECK((std::isnan(a->metrics.step.std_after) || a->metrics.step.std_after == b->metrics.step.std_after));
+        CHECK((std::isnan(a->metrics.position.rms_after) ||
+               a->metrics.position.rms_after == b->metrics.position.rms_after));
+      }
+      CHECK(rd.runs[0].measured.source == csv.string());
+    }
+  }
+}
+
+TEST_CASE("a small ROI around the star gives the whole-window centroid", "[microstep]") {
+  const std::string ms = "positions = 6\nframes_per_position = 2\nimage = \"mean_dn\"\n";
+  const MicrostepScenario whole = parse_microstep_scenario(small_scenario(ms), "a.toml");
+  const MicrostepScenario roi = parse_microstep_scenario(small_scenario(ms, "", "roi_half_px = 4\n"), "b.toml");
+  const MeasuredRun a = simulate_run(whole, whole.runs[0]), b = simulate_run(roi, roi.runs[0]);
+  for (std::size_t i = 0; i < a.positions.size(); ++i) {
+    CHECK(a.positions[i].mean_x == Approx(b.positions[i].mean_x).margin(1e-12));
+    CHECK(a.positions[i].mean_y == Approx(b.positions[i].mean_y).margin(1e-12));
+  }
+  // A threshold estimated from each frame (background + k sigma) also finds the star.
+  const MicrostepScenario k = parse_microstep_scenario(
+      small_scenario("positions = 6\nframes_per_position = 2\n", "", "",
+                     "method = \"threshold_cog\"\nthreshold = \"k_sigma\"\nk_sigma = 8.0\n"),
+      "k.toml");
+  const MeasuredRun c = simulate_run(k, k.runs[0]);
+  for (const auto& p : c.positions) CHECK(std::abs(p.mean_x - p.true_x) < 0.6);
+}
+
+TEST_CASE("bad micro-step input gives clear one-line errors", "[microstep][errors]") {
+  auto parse = [](const std::string& text) { return [text] { parse_microstep_scenario(text, "bad.toml"); }; };
+  auto one_line = [](const std::string& m) { return !m.empty() && m.find('\n') == std::string::npos; };
+
+  std::string m = error_of(parse(small_scenario("positions = 2\n")));
+  INFO(m);
+  CHECK(one_line(m));
+  CHECK(m.find("bad.toml:") == 0);
+  CHECK(m.find("microstep.positions") != std::string::npos);
+  CHECK(m.find("at least 3 positions") != std::string::npos);
+
+  m = error_of(parse(small_scenario("step_arcsec = 0.0\n")));
+  CHECK(one_line(m));
+  CHECK(m.find("microstep.step_arcsec") != std::string::npos);
+
+  m = error_of(parse(small_scenario("frames_per_postion = 3\n")));
+  CHECK(one_line(m));
+  CHECK(m.find("did you mean 'frames_per_position'") != std::string::npos);
+
+  m = error_of(parse(small_scenario("", "", "\n[compensation]\nmethods = [\"polynomial\", \"spline\"]\n")));
+  CHECK(m.find("compensation.methods") != std::string::npos);
+
+  m = error_of(parse(small_scenario() + "\n[[star]]\nx_px = 10.0\ny_px = 10.0\nelectrons = 1.0\n"));
+  CHECK(m.find("remove [[star]]") != std::string::npos);
+
+  // An order the data cannot support: 9 steps, 31 coefficients.
+  m = error_of([] {
+    compute_microstep(parse_microstep_scenario(
+        small_scenario("positions = 10\nframes_per_position = 2\n", "", "\n[compensation]\norder = 30\n"), "o.toml"));
+  });
+  INFO(m);
+  CHECK(one_line(m));
+  CHECK(m.find("compensation.order") != std::string::npos);
+  CHECK(m.find("run 'cal'") != std::string::npos);
+
+  // Frames on disk: a missing file, a frame of another size, too few positions, no motion.
+  const MicrostepScenario s = parse_microstep_scenario(small_scenario("positions = 5\nframes_per_position = 2\n"), "d.toml");
+  const auto dir = fresh_dir("bad_frames");
+  const auto csv = write_run_frames(s, s.runs[0], dir, "fits");
+  std::filesystem::rename(dir / "p001_f00.fits", dir / "moved.fits");
+  m = error_of([&] { measure_run_from_disk(s, s.runs[0], csv); });
+  CHECK(one_line(m));
+  CHECK(m.find("angles.csv:6") != std::string::npos);  // 3 comment/header lines, then rows
+  CHECK(m.find("p001_f00.fits' does not exist") != std::string::npos);
+  std::filesystem::rename(dir / "moved.fits", dir / "p001_f00.fits");
+
+  io::FrameMeta meta;
+  meta.adc_bits = 8;
+  io::write_fits(dir / "p003_f01.fits", ImageF(20, 20, 10.0f), meta);
+  m = error_of([&] { measure_run_from_disk(s, s.runs[0], csv); });
+  CHECK(one_line(m));
+  CHECK(m.find("is 20 x 20 px") != std::string::npos);
+
+  write_text(dir / "two.csv", "position,frame,angle_x_deg,angle_y_deg,file\n0,0,0,0,p000_f00.fits\n1,0,0,0,p000_f01.fits\n");
+  m = error_of([&] { measure_run_from_disk(s, s.runs[0], dir / "two.csv"); });
+  CHECK(m.find("needs at least 3") != std::string::npos);
+
+  write_text(dir / "still.csv",
+             "position,frame,angle_x_deg,angle_y_deg,file\n0,0,0,0,p000_f00.fits\n1,0,0,0,p000_f00.fits\n"
+             "2,0,0,0,p000_f00.fits\n3,0,0,0,p000_f00.fits\n");
+  const std::string still = small_scenario(
+      "positions = 5\n", "[[microstep.run]]\nname = \"still\"\nrole = \"calibration\"\nframes_csv = \"" +
+                             (dir / "still.csv").string() + "\"\n");
+  m = error_of([&] { compute_microstep(parse_microstep_scenario(still, "still.toml")); });
+  INFO(m);
+  CHECK(one_line(m));
+  CHECK(m.find("zero step") != std::string::npos);
+
+  write_text(dir / "nofile.csv", "position,frame,angle_x_deg,angle_y_deg\n0,0,0,0\n");
+  m = error_of([&] { measure_run_from_disk(s, s.runs[0], dir / "nofile.csv"); });
+  CHECK(m.find("no column 'file'") != std::string::npos);
+}

@@ -1,0 +1,212 @@
+// The Table 1 reproduction on the embedded paper scenario, the report files,
+// and fitted models applied from their JSON files (starsim compensate).
+#include <catch2/catch.hpp>
+
+#include <fstream>
+#include <sstream>
+
+#include "experiments_test_util.h"
+#include "starsim/analysis/compensation_json.h"
+#include "starsim/core/error.h"
+#include "starsim/experiments/compensate.h"
+#include "starsim/experiments/microstep_report.h"
+#include "starsim/experiments/svg_plot.h"
+#include "starsim/io/csv.h"
+
+using namespace starsim;
+using namespace starsim::experiments;
+using analysis::Axis;
+using starsim::experiments::test::fresh_dir;
+using starsim::experiments::test::small_scenario;
+
+namespace {
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+TEST_CASE("the Table 1 reproduction runs and the centre's uncompensated std(DX) is within 15% of the seed's 0.0419 px",
+          "[table1][regression]") {
+  const MicrostepScenario s = default_microstep_scenario();
+  const MicrostepResults r = compute_microstep(s);
+  const MethodResult* centre = r.result("centre_x", Axis::X, "none");
+  REQUIRE(centre);
+  const double before = centre->metrics.step.std_before;
+  INFO("centre std(DX) " << before << " px, seed 0.0419");
+  CHECK(std::abs(before / 0.0419 - 1) < 0.15);
+  // Every row of the table is there, with the seed's figures beside.
+  for (const char* run : {"centre_x", "edge_x", "diagonal_45"})
+    for (const char* method : {"none", "polynomial", "sine"}) CHECK(r.result(run, Axis::X, method));
+  CHECK(r.result("diagonal_45", Axis::Y, "polynomial"));
+  const std::string md = microstep_markdown(r);
+  for (const char* seed : {"(0.0419)", "(0.0146)", "(65.2%)", "(0.0198)", "(52.7%)", "(0.0484)", "(0.0200)", "(58.7%)",
+                           "(0.0281)", "(41.9%)", "(0.0359)", "(0.0215)", "(40.1%)"})
+    CHECK(md.find(seed) != std::string::npos);
+  // The seed's method, fitted and applied at the centre, lowers its own metric.
+  CHECK(r.result("centre_x", Axis::X, "polynomial")->metrics.step.improvement > 0.3);
+  // Ours: away from the reference's sub-pixel row the 2-D (UX, UY) model
+  // corrects the true position better than the 1-D direct fit.
+  const MethodResult* two = r.result("transfer_uy000", Axis::X, "fourier2d");
+  const MethodResult* one = r.result("transfer_uy000", Axis::X, "position");
+  REQUIRE(two);
+  REQUIRE(one);
+  CHECK(two->metrics.position.rms_after < one->metrics.position.rms_after);
+  CHECK(two->err_std_after < one->err_std_after);
+}
+
+TEST_CASE("the report writes Markdown CSV JSON SVG and model files atomically", "[report]") {
+  const std::string runs = R"(
+[[microstep.run]]
+name = "a"
+start_uy = 0.1
+role = "calibration"
+[[microstep.run]]
+name = "b"
+start_uy = 0.4
+role = "calibration"
+[[microstep.run]]
+name = "c"
+start_uy = 0.7
+role = "calibration"
+[[microstep.run]]
+name = "d"
+start_uy = 0.25
+start_ux = 0.3
+)";
+  const MicrostepScenario s = parse_microstep_scenario(
+      small_scenario("positions = 40\nframes_per_position = 3\n", runs, "\n[report]\ntable1_centre = \"a\"\n"), "r.toml");
+  const auto dir = fresh_dir("report");
+  const MicrostepResults r = compute_microstep(s);
+  const std::string md = write_microstep_report(r, dir.string());
+  CHECK(slurp(dir / "report.md") == md);
+  CHECK(md.find("| 0° (centre, fitted and applied) (a) | x |") != std::string::npos);
+  for (const char* f : {"report.json", "table1.csv", "metrics.csv", "transfer.csv", "scenario.toml", "runs/a.csv",
+                        "runs/d.csv", "models/x_polynomial.json", "models/x_fourier2d.json",
+                        "models/correction_integrated.json", "plots/d_x_dx_vs_ux.svg", "plots/d_x_residuals.svg",
+                        "plots/d_x_position_error.svg"})
+    CHECK(std::filesystem::exists(dir / f));
+  const io::CsvTable t1 = io::read_csv(dir / "table1.csv");
+  CHECK(t1.rows() == 1);
+  CHECK(t1.number(0, t1.column("before_seed")) == 0.0419);
+  const io::CsvTable run = io::read_csv(dir / "runs/d.csv");
+  CHECK(run.rows() == 40);
+  CHECK(run.number(5, run.column("mean_x")) == r.find("d")->measured.positions[5].mean_x);
+  const auto svg = slurp(dir / "plots/d_x_dx_vs_ux.svg");
+  CHECK(svg.rfind("<svg", 0) == 0);
+  CHECK(svg.find("polynomial (seed, order 7)") != std::string::npos);
+  const auto model = analysis::model_from_json(analysis::load_json_file((dir / "models/x_polynomial.json").string()));
+  CHECK(model.provenance.centroider["method"] == "threshold_cog");
+  CHECK(model.provenance.scenario["text"] == s.base.text);
+  // A failing run leaves nothing behind in a new folder.
+  const auto bad = fresh_dir("report_bad");
+  CHECK_THROWS_AS(run_microstep(parse_microstep_scenario(
+                                    small_scenario("positions = 10\n", "", "\n[compensation]\norder = 30\n"), "b.toml"),
+                                bad.string()),
+                  InputError);
+  CHECK(!std::filesystem::exists(bad / "report.md"));
+}
+
+TEST_CASE("a model saved to JSON and applied by run_compensate gives the in-memory numbers", "[compensate]") {
+  const std::string runs = R"(
+[[microstep.run]]
+name = "a"
+start_uy = 0.1
+role = "calibration"
+[[microstep.run]]
+name = "b"
+start_uy = 0.4
+role = "calibration"
+[[microstep.run]]
+name = "c"
+start_uy = 0.7
+role = "calibration"
+)";
+  const MicrostepScenario s =
+      parse_microstep_scenario(small_scenario("positions = 40\nframes_per_position = 2\n", runs), "c.toml");
+  const auto dir = fresh_dir("compensate");
+  const MicrostepResults r = compute_microstep(s);
+  write_microstep_report(r, dir.string());
+  // Centroids to correct: run b's mean centroids, with an id column and a comment kept.
+  const auto& P = r.find("b")->measured.positions;
+  std::ostringstream csv;
+  csv << "# my stars\nid,x,y,note\n";
+  std::vector<analysis::Point2> pts;
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    char x[64], y[64];
+    std::snprintf(x, sizeof x, "%.17g", P[i].mean_x);
+    std::snprintf(y, sizeof y, "%.17g", P[i].mean_y);
+    csv << i << ',' << x << ',' << y << ",\"a, b\"\n";
+    pts.push_back({std::strtod(x, nullptr), std::strtod(y, nullptr)});
+  }
+  const auto in = dir / "centroids.csv";
+  std::ofstream(in) << csv.str();
+  for (const char* method : {"fourier2d", "integrated", "position"}) {
+    INFO(method);
+    const auto file = dir / ("models/correction_" + std::string(method) + ".json");
+    const std::string out = run_compensate(file.string(), in.string(), "");
+    const io::CsvTable t = io::CsvTable::parse(out, "out");
+    REQUIRE(t.rows() == P.size());
+    CHECK(t.comments().size() == 1);
+    CHECK(t.text(3, t.column("note")) == "a, b");
+    const analysis::CorrectionSet set{r.models(Axis::X)->models.at(method), nullptr};
+    const auto expect = analysis::compensate(set, pts);
+    for (std::size_t i = 0; i < P.size(); ++i) {
+      CHECK(t.number(i, t.column("x_corrected")) == expect[i].x);
+      CHECK(t.number(i, t.column("y_corrected")) == expect[i].y);
+      CHECK(t.number(i, t.column("y_corrected")) == pts[i].y);  // no y model: y unchanged
+    }
+    // The same written to a file.
+    const std::string summary = run_compensate(file.string(), in.string(), (dir / "out.csv").string());
+    CHECK(summary.find("corrected 40 centroids") != std::string::npos);
+    CHECK(slurp(dir / "out.csv") == out);
+  }
+  // Bad input.
+  auto msg = [](const std::function<void()>& f) -> std::string {
+    try {
+      f();
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::string step_model = (dir / "models/x_polynomial.json").string();
+  CHECK(msg([&] { run_compensate(step_model, in.string(), ""); }).find("step") != std::string::npos);
+  std::ofstream(dir / "noy.csv") << "x,z\n1,2\n";
+  CHECK(msg([&] { run_compensate((dir / "models/correction_position.json").string(), (dir / "noy.csv").string(), ""); })
+            .find("no column 'y'") != std::string::npos);
+  std::ofstream(dir / "broken.json") << "{\"format\": ";
+  const std::string broken = msg([&] { run_compensate((dir / "broken.json").string(), in.string(), ""); });
+  INFO(broken);
+  CHECK(broken.find("broken.json") != std::string::npos);
+  CHECK(broken.find('\n') == std::string::npos);
+}
+
+TEST_CASE("plot ticks are 1 2 5 steps covering the range and the SVG has its labels", "[svg]") {
+  const auto unit = nice_ticks(0.0, 1.0, 5);
+  REQUIRE(unit.size() == 6);
+  for (std::size_t i = 0; i < unit.size(); ++i) CHECK(unit[i] == Approx(0.2 * double(i)).margin(1e-12));
+  const auto t = nice_ticks(-0.043, 0.09, 6);
+  REQUIRE(t.size() >= 4);
+  CHECK(t.front() >= -0.043);
+  CHECK(t.back() <= 0.09);
+  CHECK((t[1] - t[0]) == Approx(0.02));
+  PlotSpec p;
+  p.title = "DX <vs> UX";
+  p.x_label = "UX";
+  p.y_label = "DX (px)";
+  p.series.push_back({"data", {0.0, 0.5, 1.0}, {0.0, 1.0, std::nan("")}, PlotSeries::Style::Markers, "red"});
+  const std::string svg = render_svg(p);
+  CHECK(svg.find("DX &lt;vs&gt; UX") != std::string::npos);
+  CHECK(svg.find(">DX (px)</text>") != std::string::npos);
+  CHECK(svg.find(">data</text>") != std::string::npos);
+  std::size_t circles = 0;
+  for (std::size_t k = svg.find("<circle"); k != std::string::npos; k = svg.find("<circle", k + 1)) ++circles;
+  CHECK(circles == 2 + 1);  // two finite points and the legend marker
+  p.series[0].y.pop_back();
+  CHECK_THROWS_AS(render_svg(p), std::invalid_argument);
+}

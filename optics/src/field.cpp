@@ -1,6 +1,7 @@
 // FieldPsfModel (parameter table and equations in field.h).
 #include "starsim/optics/field.h"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -51,8 +52,12 @@ PsfPtr FieldPsfModel::at(double fx, double fy) const {
   }
   const double ex = std::cos(s.azimuth_rad), ey = std::sin(s.azimuth_rad);
   const double q = s.coma_fraction, d = s.coma_separation_px;
-  const GaussianParams lobe{p_.coma_sigma_factor * s.sigma_radial_px,
-                            p_.coma_sigma_factor * s.sigma_tangential_px, angle_deg};
+  // The lobe's width ratio ramps from 1 to coma_sigma_factor as it separates
+  // from the core (full ratio once |d| >= the core's radial sigma), so the PSF
+  // is continuous in H and equals the base PSF in the limit H -> 0.
+  const double ramp = std::min(1.0, std::abs(d) / s.sigma_radial_px);
+  const double r = 1.0 + (p_.coma_sigma_factor - 1.0) * ramp;
+  const GaussianParams lobe{r * s.sigma_radial_px, r * s.sigma_tangential_px, angle_deg};
   return std::make_shared<GaussianMixturePsf>(
       std::vector<GaussianComponent>{{1.0 - q, -q * d * ex, -q * d * ey, core},
                                      {q, (1.0 - q) * d * ex, (1.0 - q) * d * ey, lobe}},

@@ -1,4 +1,5 @@
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -40,6 +41,22 @@ TEST_CASE("Field PSF reduces exactly to the base PSF on axis", "[optics][field]"
   CHECK(s.sigma_radial_px == 0.8);
   CHECK(s.sigma_tangential_px == 0.8);
   CHECK(s.coma_fraction == 0.0);
+}
+
+TEST_CASE("Field PSF is continuous in field height: just off axis it is the base PSF", "[optics][field]") {
+  FieldPsfModel model(aberrated());
+  GaussianPsf base(GaussianParams::circular(0.8));
+  const auto b = render(base, 12.3, 8.7, 6);
+  double prev = 0;
+  for (const double H : {1e-4, 1e-3, 1e-2}) {
+    const auto a = render(*model.at(H, 0.0), 12.3, 8.7, 6);
+    double diff = 0;
+    for (std::size_t i = 0; i < a.v.size(); ++i) diff = std::max(diff, std::abs(a.v[i] - b.v[i]));
+    INFO("H " << H << " deg: max pixel difference " << diff);
+    CHECK(diff < 50 * H);  // O(H): no jump at H = 0
+    CHECK(diff >= prev);
+    prev = diff;
+  }
 }
 
 TEST_CASE("A star at 8 deg field angle is imaged differently from one on axis", "[optics][field]") {

@@ -13,14 +13,18 @@
 //                                                  the core along the radial direction
 //                                                  (b > 0: lobe outward, away from the axis)
 //   coma_fraction             1           0.3      flux fraction of the lobe, in [0, 1)
-//   coma_sigma_factor         1           1.5      lobe widths / core widths (> 0)
+//   coma_sigma_factor         1           1.5      lobe widths / core widths once the lobe has
+//                                                  separated (|b H| >= sigma_radial; > 0)
 //
 // At field height H (deg), radial direction e (image azimuth of the star as
 // seen from the principal point, atan2(tan fy, tan fx)):
 //   sigma_radial     = sqrt(s0^2 + (c H^2)^2 + (a H^2)^2)
 //   sigma_tangential = sqrt(s0^2 + (c H^2)^2)
 //   core: weight 1 - q, centre -q b H e, widths (sigma_radial, sigma_tangential)
-//   lobe: weight q,     centre (1 - q) b H e, widths coma_sigma_factor x core
+//   lobe: weight q,     centre (1 - q) b H e, widths r x core,
+//         r = 1 + (coma_sigma_factor - 1) min(1, |b H| / sigma_radial)
+//         (r ramps with the separation, so the PSF is continuous in H and
+//         tends to the base PSF as H -> 0)
 // so the light centroid (the star's truth position) stays at the origin, and
 // the lobe makes the spot asymmetric (a comet-like tail, third moment along e
 // with the sign of b). The lobe is a caricature of coma: fit coma_fraction and

@@ -173,3 +173,15 @@ electrons = 1000
   // PSF about 3 px wide shifts the centre of gravity by well under 0.01 px.
   CHECK(sx / sum == Approx(30.2).margin(0.01));
 }
+
+TEST_CASE("Every scenario shipped in scenarios/ loads without error", "[scenario]") {
+  namespace fs = std::filesystem;
+  int n = 0;
+  for (const auto& e : fs::recursive_directory_iterator(fs::path(STARSIM_SOURCE_DIR) / "scenarios")) {
+    if (e.path().extension() != ".toml" || e.path().string().find("/paper/") != std::string::npos) continue;
+    INFO(e.path());
+    CHECK_NOTHROW(render::Scene(scene::load_scenario(e.path().string())));
+    ++n;
+  }
+  CHECK(n >= 2);
+}

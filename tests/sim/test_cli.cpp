@@ -177,3 +177,41 @@ TEST_CASE("The version and help options succeed", "[cli]") {
   CHECK(run("--version", d).rc == 0);
   CHECK(run("--help", d).rc == 0);
 }
+
+TEST_CASE("microstep runs the embedded seed reproduction and compensate applies its model", "[cli][microstep]") {
+  const fs::path d = scratch("microstep");
+  const fs::path out = d / "out";
+  REQUIRE(run("microstep --out " + out.string(), d).rc == 0);
+  for (const char* f : {"report.md", "report.json", "table1.csv", "metrics.csv", "transfer.csv", "scenario.toml",
+                        "models/correction_position.json"})
+    CHECK(fs::exists(out / f));
+  std::ifstream md(out / "report.md");
+  std::stringstream ss;
+  ss << md.rdbuf();
+  CHECK_THAT(ss.str(), Contains("Table 1") && Contains("0.0419"));
+
+  write(d / "centroids.csv", "id,x,y\n1,1023.3,1024.6\n2,10.75,20.25\n");
+  const fs::path corrected = d / "corrected.csv";
+  REQUIRE(run("compensate " + (out / "models" / "correction_position.json").string() + " " +
+                  (d / "centroids.csv").string() + " --out " + corrected.string(),
+              d).rc == 0);
+  std::ifstream in(corrected);
+  std::string header;
+  std::getline(in, header);
+  CHECK_THAT(header, Contains("id") && Contains("x_corrected") && Contains("y_corrected"));
+
+  // Bad input: a missing model file, a CSV without a y column.
+  Run r = run("compensate " + (d / "nope.json").string() + " " + (d / "centroids.csv").string(), d);
+  CHECK(r.rc == 2);
+  CHECK_THAT(r.err, Contains("nope.json"));
+  write(d / "bad.csv", "x\n1.5\n");
+  r = run("compensate " + (out / "models" / "correction_position.json").string() + " " + (d / "bad.csv").string(), d);
+  CHECK(r.rc == 2);
+  CHECK_THAT(r.err, Contains("bad.csv"));
+  // A misspelt micro-step key: exit 2 and no report.
+  write(d / "m.toml", "[camera]\nfov_x_deg = 18\n[microstep]\nelectrons = 1000\nstep_arcsek = 1\n[[microstep.run]]\nname = \"a\"\n");
+  r = run("microstep " + (d / "m.toml").string() + " --out " + (d / "mout").string(), d);
+  CHECK(r.rc == 2);
+  CHECK_THAT(r.err, Contains("m.toml:5") && Contains("step_arcsek"));
+  CHECK_FALSE(fs::exists(d / "mout"));
+}

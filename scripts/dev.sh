@@ -44,8 +44,8 @@ case "$cmd" in
   test)
     build build
     ctest --test-dir build --output-on-failure -j"$JOBS"
-    # Sanitizer build of the tests (benchmarks off; RelWithDebInfo keeps it fast).
-    cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTARSIM_SANITIZE=ON \
+    # Sanitizer build of the tests (benchmarks off; -O1 -g1 keeps compile and run fast).
+    cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" -DSTARSIM_SANITIZE=ON \
       -DSTARSIM_BUILD_BENCH=OFF >/dev/null
     cmake --build build-asan -j"$JOBS"
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \

@@ -189,6 +189,16 @@ TEST_CASE("microstep runs the embedded seed reproduction and compensate applies 
   std::stringstream ss;
   ss << md.rdbuf();
   CHECK_THAT(ss.str(), Contains("Table 1") && Contains("0.0419"));
+  // One thread gives the same per-position numbers as all cores.
+  REQUIRE(run("microstep --threads 1 --out " + (d / "out1").string(), d).rc == 0);
+  auto slurp = [](const fs::path& p) {
+    std::ifstream f(p);
+    std::stringstream t;
+    t << f.rdbuf();
+    return t.str();
+  };
+  CHECK(slurp(out / "runs" / "centre_x.csv") == slurp(d / "out1" / "runs" / "centre_x.csv"));
+  CHECK(slurp(out / "table1.csv") == slurp(d / "out1" / "table1.csv"));
 
   write(d / "centroids.csv", "id,x,y\n1,1023.3,1024.6\n2,10.75,20.25\n");
   const fs::path corrected = d / "corrected.csv";

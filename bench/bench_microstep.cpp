@@ -113,7 +113,7 @@ std::pair<double, double> reference_run(const MicrostepScenario& s, const std::v
       for (int j = 0; j < H; ++j)
         for (int i = 0; i < W; ++i) {
           const std::size_t q = std::size_t(j * W + i);
-          const double mu = expected[q] * gain[q] + (d.noise.background_e_per_px_s + dark[q]) * t;
+          const double mu = (expected[q] + d.noise.background_e_per_px_s * t) * gain[q] + dark[q] * t;
           double e = double(std::poisson_distribution<long>(mu)(rng));
           e = std::min(e, d.full_well.full_well_e) + d.noise.read_noise_e * normal(rng);
           const double dn = std::clamp(std::floor(d.adc.bias_dn + e / d.adc.gain_e_per_dn + 0.5), 0.0, max_dn);

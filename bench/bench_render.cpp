@@ -218,7 +218,7 @@ void expose(const Physics& p, const std::vector<double>& e, std::mt19937_64& sho
   for (std::size_t i = 0; i < e.size(); ++i) {
     const double gain = pat ? double(pat->gain[i]) : std::max(0.0, 1.0 + p.prnu_rms * ng(eg));
     const double dark = pat ? double(pat->dark[i]) : std::max(0.0, p.dark_current_e_per_s + p.dsnu_e_per_s * nd(ed));
-    const double mu = e[i] * gain + (p.background_e_per_px_s + dark) * t;
+    const double mu = (e[i] + p.background_e_per_px_s * t) * gain + dark * t;
     double n = mu > 0.0 ? double(std::poisson_distribution<long long>(mu)(shot)) : 0.0;
     n = std::min(n, p.full_well_e);
     n += p.read_noise_e * nr(shot);
@@ -506,7 +506,8 @@ void case_a(const Physics& p, std::uint64_t seed, int reps) {
   print_z("DN sum over the background", s_out, r_out, dn_sum_variance(p, 0.0, 0.0, n_out, 1));
   const double var_s = s_out2 / n_out - std::pow(s_out / n_out, 2), var_r = r_out2 / n_out - std::pow(r_out / n_out, 2);
   const double var_x = ((p.background_e_per_px_s + p.dark_current_e_per_s) * p.exposure_s +
-                        p.read_noise_e * p.read_noise_e + std::pow(p.dsnu_e_per_s * p.exposure_s, 2)) /
+                        p.read_noise_e * p.read_noise_e + std::pow(p.dsnu_e_per_s * p.exposure_s, 2) +
+                        std::pow(p.prnu_rms * p.background_e_per_px_s * p.exposure_s, 2)) /
                            (p.gain_e_per_dn * p.gain_e_per_dn) + 1.0 / 12.0;
   std::printf("  sanity: background DN variance: starsim %.4f, reference %.4f, model %.4f DN^2 (+-%.1f%% at 4 sigma)\n",
               var_s, var_r, var_x, 400.0 * std::sqrt(2.0 / n_out));

@@ -61,7 +61,7 @@ struct Chain {
   std::uint64_t seed;
   std::uint32_t frame;
   int full_width, ox, oy;
-  double t, bg, base_uniform;  // base_uniform = (background + uniform dark rate) * t
+  double t, bgt, darkt;  // background * t, uniform dark rate * t
   double temp_factor;
   bool prnu, dark_map;
   double full_well, read, k, bias, max_dn;
@@ -85,8 +85,8 @@ void pattern_rows(const Chain& c, SegmentState& s, std::uint64_t item0, int X0, 
   if (c.prnu) {
     if (c.fp) {
       g = c.fp->gain.row(Y - c.fp->gain.origin_y()) + (X0 - c.fp->gain.origin_x());
-    } else if (std::any_of(in, in + n, [](double e) { return e != 0.0; })) {
-      // Only segments with signal need gains: 0 * gain = 0.
+    } else if (c.bgt > 0.0 || std::any_of(in, in + n, [](double e) { return e != 0.0; })) {
+      // Only segments with photo-electrons (star or background) need gains: 0 * gain = 0.
       c.p->response.prnu_gains(c.seed, item0, n, s.gain);
       g = s.gain;
     }
@@ -111,17 +111,19 @@ void pattern_rows(const Chain& c, SegmentState& s, std::uint64_t item0, int X0, 
 // time; -ffp-contract=off keeps both clones' rounding identical.
 #define STARSIM_CLONES __attribute__((target_clones("default", "arch=x86-64-v4")))
 
-// Steps 1-2: mean_i = e_i gain_i + (background + rate_i) t (or the uniform base).
-STARSIM_CLONES void mean_phase(const double* in, const float* g, const float* d, double bg, double t,
-                               double base, int n, double* mean) {
+// Steps 1-2: mean_i = (e_i + background t) gain_i + rate_i t: PRNU multiplies
+// all photo-electrons (star and sky light, EMVA 1288 measures it on flat
+// illumination), not the dark signal.
+STARSIM_CLONES void mean_phase(const double* in, const float* g, const float* d, double bgt, double t,
+                               double darkt, int n, double* mean) {
   if (g && d)
-    for (int i = 0; i < n; ++i) mean[i] = in[i] * double(g[i]) + (bg + double(d[i])) * t;
+    for (int i = 0; i < n; ++i) mean[i] = (in[i] + bgt) * double(g[i]) + double(d[i]) * t;
   else if (g)
-    for (int i = 0; i < n; ++i) mean[i] = in[i] * double(g[i]) + base;
+    for (int i = 0; i < n; ++i) mean[i] = (in[i] + bgt) * double(g[i]) + darkt;
   else if (d)
-    for (int i = 0; i < n; ++i) mean[i] = in[i] + (bg + double(d[i])) * t;
+    for (int i = 0; i < n; ++i) mean[i] = in[i] + bgt + double(d[i]) * t;
   else
-    for (int i = 0; i < n; ++i) mean[i] = in[i] + base;
+    for (int i = 0; i < n; ++i) mean[i] = in[i] + (bgt + darkt);
 }
 
 // r_i = mean_i - m0; returns the mask of pixels with mean_i < m0.
@@ -185,7 +187,7 @@ void segment(const Chain& c, SegmentState& s, int lx0, int ly, int n, const doub
   if (bad)
     for (int i = 0; i < n; ++i)
       if (!(in[i] >= 0.0)) bad_input(X0 + i, Y, in[i]);
-  mean_phase(in, g, d, c.bg, c.t, c.base_uniform, n, mean);
+  mean_phase(in, g, d, c.bgt, c.t, c.darkt, n, mean);
   if constexpr (kOut == Out::Mean) return;
 
   if constexpr (kShot || kRead) counter_blocks(c.seed, Stream::Shot, c.frame, item0, n, s.noise);
@@ -321,9 +323,9 @@ Chain make_chain(const Detector& det, const ImageD& in, double exposure_s, std::
   c.ox = in.origin_x();
   c.oy = in.origin_y();
   c.t = exposure_s;
-  c.bg = p.noise.background_e_per_px_s;
+  c.bgt = p.noise.background_e_per_px_s * c.t;
   c.temp_factor = p.dark.temperature_factor();
-  c.base_uniform = (c.bg + p.dark.mean_rate_e_per_s()) * c.t;
+  c.darkt = p.dark.mean_rate_e_per_s() * c.t;
   c.prnu = p.response.prnu_rms > 0.0;
   c.dark_map = !p.dark.uniform();
   c.full_well = p.full_well.full_well_e;
@@ -339,12 +341,14 @@ Chain make_chain(const Detector& det, const ImageD& in, double exposure_s, std::
     c.fp = fp;
   }
   // The flat part: a pure function of the parameters and t, never of the
-  // window. With DSNU it is the dark floor max(0, dark - 3 dsnu); the few
-  // pixels below it (0.13 %) take the general sampler for their whole mean.
+  // window. With DSNU it holds the dark floor max(0, dark - 3 dsnu), with
+  // PRNU the background floor background * max(0, 1 - 3 prnu); the few pixels
+  // below it (0.13 % per pattern) take the general sampler for their whole mean.
   const double floor_rate =
       c.dark_map ? c.temp_factor * std::max(0.0, p.dark.dark_current_e_per_s - 3.0 * p.dark.dsnu_e_per_s)
                  : p.dark.mean_rate_e_per_s();
-  c.m0 = (c.bg + floor_rate) * c.t;
+  const double bg_floor = c.prnu ? std::max(0.0, 1.0 - 3.0 * p.response.prnu_rms) : 1.0;
+  c.m0 = c.bgt * bg_floor + floor_rate * c.t;
   if (p.noise.shot_noise && c.m0 > 0.0 && c.m0 <= kPoissonTableMax) c.flat = cache.get(c.m0);
   return c;
 }

@@ -3,6 +3,7 @@
 // dark current doubles every doubling_K.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -50,6 +51,38 @@ TEST_CASE("PRNU: gains are a fixed pattern with the set rms, the same in every f
   CHECK(std::equal(a.data(), a.data() + a.size(), c.data()));
   // Another seed gives another pattern.
   CHECK(det.mean_electrons(flat, 0.0, 78)(5, 5) != m(5, 5));
+}
+
+TEST_CASE("PRNU multiplies sky background electrons like star electrons but not dark current",
+          "[detector][fixed_pattern]") {
+  DetectorParams p = noiseless();
+  p.response.prnu_rms = 0.02;
+  p.noise.background_e_per_px_s = 1000.0;  // 100 e- in 0.1 s
+  const Detector det(p);
+  const ImageD none(kSide, kSide, 0.0), star(kSide, kSide, 100.0);
+  const double t = 0.1;
+  // Background alone equals the same number of star electrons, pixel by pixel.
+  const ImageD a = det.mean_electrons(none, t, 5), b = det.mean_electrons(star, 0.0, 5);
+  double worst = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(a.data()[i] - b.data()[i]));
+  CHECK(worst < 1e-9);
+  const auto s = test::moments(a);
+  CHECK(std::abs(std::sqrt(s.var) / (0.02 * 100.0) - 1.0) < 0.02);  // rms 2 e-, as set (7 sigma)
+  // Dark current carries no PRNU: a uniform dark rate stays uniform.
+  DetectorParams q = noiseless();
+  q.response.prnu_rms = 0.02;
+  q.dark.dark_current_e_per_s = 1000.0;
+  const ImageD d = Detector(q).mean_electrons(none, t, 5);
+  CHECK(test::moments(d).var == Approx(0.0).margin(1e-18));
+  CHECK(d(3, 4) == Approx(100.0));
+  // With shot noise the frame is consistent with the same means, whether the
+  // pattern is precomputed or computed on the fly.
+  DetectorParams r = p;
+  r.noise.shot_noise = true;
+  const Detector dr(r);
+  const FixedPattern fp = dr.fixed_pattern(5, dr.frame());
+  const ImageF x = dr.expose(none, t, 5, 1), y = dr.expose(none, t, 5, 1, &fp);
+  CHECK(std::equal(x.data(), x.data() + x.size(), y.data()));
 }
 
 TEST_CASE("DSNU: dark rates are a fixed pattern with the set rms and mean", "[detector][fixed_pattern]") {

@@ -15,8 +15,8 @@
 // defaults switch every stage off except shot noise: an ideal 16-bit sensor.)
 //
 // Per pixel i, for an exposure of t seconds (EMVA 1288 release 4.0 linear model):
-//   1. s_i  = expected_e_i * gain_i                   PRNU on the rendered signal
-//   2. mu_i = s_i + (background + rate_i) * t         background, dark current, DSNU, hot pixels
+//   1. s_i  = (expected_e_i + background * t) gain_i  PRNU on all photo-electrons (star + sky)
+//   2. mu_i = s_i + rate_i * t                        dark current, DSNU, hot pixels
 //   3. n_i  = Poisson(mu_i)   (mu_i if shot_noise off) one Poisson: sums of independent Poissons are Poisson
 //   4. n_i  = min(n_i, full_well_e), or blooming      full_well.h
 //   5. e_i  = n_i + read_noise_e * z_i                z_i ~ N(0, 1)
@@ -25,8 +25,9 @@
 // Random numbers (core/rng.h), pixel index i = y * width_px + x in the FULL frame:
 //   fixed patterns: CounterRng(seed, Stream::Prnu | Dsnu | HotPixel, 0, i), identical in every frame;
 //   per frame: block 0 of CounterRng(seed, Stream::Shot, frame, i). The mean is split
-//   into its flat part m0 = (background + dark floor) * t, the same for every pixel
-//   (dark floor = max(0, dark - 3 dsnu) with DSNU, else the dark rate), and the rest:
+//   into its flat part m0 = (background floor + dark floor) * t, the same for every pixel
+//   (dark floor = max(0, dark - 3 dsnu) with DSNU, else the dark rate; background
+//   floor = background * max(0, 1 - 3 prnu) with PRNU, else the background), and the rest:
 //   word 0 -> Poisson(m0) (alias table), words 1, 2 -> Poisson(mu_i - m0) (inversion,
 //   or PTRS's first trial); a pixel with mu_i < m0 draws Poisson(mu_i) from words 1, 2.
 //   Word 3 -> read-noise normal. Rare extra draws: Poisson from blocks 1, 2, ... of

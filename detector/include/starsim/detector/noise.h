@@ -8,8 +8,9 @@
 // | shot_noise             | bool    | true    | Poisson electrons; false = mean value    |
 // | read_noise_e           | e- rms  | 0       | Gaussian read noise, added after full well |
 //
-// Background is a flat rate added to the mean (it carries no PRNU: the PRNU
-// multiplies the rendered signal only). Signal, background and dark electrons
+// Background is sky / stray light: its photo-electrons carry the PRNU like the
+// star's (EMVA 1288 measures PRNU on flat illumination); the dark signal does
+// not. Signal, background and dark electrons
 // are independent Poisson variables, so their sum is drawn as one Poisson of
 // the summed mean.
 namespace starsim::detector {

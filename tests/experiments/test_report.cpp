@@ -21,6 +21,22 @@ using starsim::experiments::test::small_scenario;
 
 namespace {
 
+// Three calibration runs at UY = 0.1, 0.4, 0.7 (enough for the 2-D model's K_v = 1).
+const std::string kThreeCalibrationRuns = R"(
+[[microstep.run]]
+name = "a"
+start_uy = 0.1
+role = "calibration"
+[[microstep.run]]
+name = "b"
+start_uy = 0.4
+role = "calibration"
+[[microstep.run]]
+name = "c"
+start_uy = 0.7
+role = "calibration"
+)";
+
 std::string slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream s;
@@ -60,20 +76,7 @@ TEST_CASE("the Table 1 reproduction runs and the centre's uncompensated std(DX) 
 }
 
 TEST_CASE("the report writes Markdown CSV JSON SVG and model files atomically", "[report]") {
-  const std::string runs = R"(
-[[microstep.run]]
-name = "a"
-start_uy = 0.1
-role = "calibration"
-[[microstep.run]]
-name = "b"
-start_uy = 0.4
-role = "calibration"
-[[microstep.run]]
-name = "c"
-start_uy = 0.7
-role = "calibration"
-[[microstep.run]]
+  const std::string runs = kThreeCalibrationRuns + R"([[microstep.run]]
 name = "d"
 start_uy = 0.25
 start_ux = 0.3
@@ -112,20 +115,7 @@ start_ux = 0.3
 }
 
 TEST_CASE("a model saved to JSON and applied by run_compensate gives the in-memory numbers", "[compensate]") {
-  const std::string runs = R"(
-[[microstep.run]]
-name = "a"
-start_uy = 0.1
-role = "calibration"
-[[microstep.run]]
-name = "b"
-start_uy = 0.4
-role = "calibration"
-[[microstep.run]]
-name = "c"
-start_uy = 0.7
-role = "calibration"
-)";
+  const std::string runs = kThreeCalibrationRuns;
   const MicrostepScenario s =
       parse_microstep_scenario(small_scenario("positions = 40\nframes_per_position = 2\n", runs), "c.toml");
   const auto dir = fresh_dir("compensate");

@@ -171,7 +171,9 @@ CentroidSettings load_centroid(const ParamTable& t, const MicrostepScenario& s) 
   const std::string sigma_mode = t.get_choice("sigma_mode", "free", {"free", "fixed", "elliptical"});
   const analysis::NoiseModel noise = noise_model(s);
   const double inf = std::numeric_limits<double>::infinity();
-  const double thr_value = c.threshold == ThresholdRule::Fixed ? c.threshold_dn : 0.0;
+  const bool fixed = c.threshold == ThresholdRule::Fixed;
+  const double thr_value = fixed ? c.threshold_dn : 0.0;  // threshold_cog / squared_cog: M, or 0
+  const double thr_or_all = fixed ? c.threshold_dn : -inf; // cog / windowed_cog: no cut without one
   auto only = [&](bool ok, const char* key) {
     if (!ok && t.has(key)) t.fail(key, "not used by method '" + c.method + "'");
   };
@@ -193,14 +195,14 @@ CentroidSettings load_centroid(const ParamTable& t, const MicrostepScenario& s) 
       c.params = p;
     } else if (c.method == "cog") {
       analysis::CogParams p;
-      p.threshold_dn = c.threshold == ThresholdRule::Fixed ? c.threshold_dn : -inf;
+      p.threshold_dn = thr_or_all;
       p.background_dn = bg;
       p.noise = noise;
       p.validate();
       c.params = p;
     } else if (c.method == "windowed_cog") {
       analysis::WindowedCogParams p;
-      p.threshold_dn = c.threshold == ThresholdRule::Fixed ? c.threshold_dn : -inf;
+      p.threshold_dn = thr_or_all;
       p.background_dn = bg;
       p.sigma_px = sigma;
       p.noise = noise;

@@ -169,7 +169,7 @@ int main(int argc, char** argv) {
     const double t_ours = median_seconds(21, [&] { ours = starsim_run(s, run); });
     const auto traj = trajectory(s, run);
     const Window win = run_window(s, traj);
-    const optics::Camera cam(s.base.camera);
+    const optics::Camera cam = s.base.camera_model();
     std::vector<double> xs, ys;
     for (const auto& p : traj) {
       const auto q = cam.project(p.actual_x_deg, p.actual_y_deg);

@@ -34,12 +34,13 @@ double field_height_deg(double fx, double fy) {
 
 double field_azimuth_rad(double fx, double fy) { return std::atan2(std::tan(fy * kDeg), std::tan(fx * kDeg)); }
 
-double CameraParams::focal_length_px() const {
+double CameraParams::focal_length_px(const FrameSize& frame) const {
   if (focal_length_m) return *focal_length_m / pixel_pitch_m.value_or(1.0);
-  return 0.5 * width_px / std::tan(0.5 * fov_x_deg.value_or(0.0) * kDeg);
+  return 0.5 * frame.width_px / std::tan(0.5 * fov_x_deg.value_or(0.0) * kDeg);
 }
 
-void CameraParams::validate() const {
+void CameraParams::validate(const FrameSize& frame) const {
+  const int width_px = frame.width_px, height_px = frame.height_px;
   require(width_px > 0, "width_px", "must be positive");
   require(height_px > 0, "height_px", "must be positive");
   require(focal_length_m.has_value() != fov_x_deg.has_value(), focal_length_m ? "fov_x_deg" : "focal_length_m",
@@ -58,7 +59,7 @@ void CameraParams::validate() const {
   require(std::isfinite(k1), "k1", "must be finite");
   require(std::isfinite(k2), "k2", "must be finite");
   // The distortion must be invertible out to the farthest frame corner.
-  const double f = focal_length_px();
+  const double f = focal_length_px(frame);
   const double cx = principal_x_px.value_or(0.5 * (width_px - 1));
   const double cy = principal_y_px.value_or(0.5 * (height_px - 1));
   const double dx = std::max(std::abs(-0.5 - cx), std::abs(width_px - 0.5 - cx));
@@ -71,11 +72,11 @@ void CameraParams::validate() const {
             "increase out to the frame corners");
 }
 
-Camera::Camera(const CameraParams& p) : p_(p) {
-  p_.validate();
-  f_ = p_.focal_length_px();
-  cx_ = p_.principal_x_px.value_or(0.5 * (p_.width_px - 1));
-  cy_ = p_.principal_y_px.value_or(0.5 * (p_.height_px - 1));
+Camera::Camera(const CameraParams& p, const FrameSize& frame) : p_(p), frame_(frame) {
+  p_.validate(frame_);
+  f_ = p_.focal_length_px(frame_);
+  cx_ = p_.principal_x_px.value_or(0.5 * (frame_.width_px - 1));
+  cy_ = p_.principal_y_px.value_or(0.5 * (frame_.height_px - 1));
 }
 
 PixelPosition Camera::project(double fx_deg, double fy_deg) const {

@@ -96,6 +96,42 @@ DefocusPsf::DefocusPsf(const DefocusParams& p, std::shared_ptr<const RadialPsf> 
   }
 }
 
+TableCost DefocusPsf::table_cost(const DefocusParams& p, double scale, double cap, const DefocusNumerics& n) {
+  // The constructor's tables: step h to `split`, 2h to `end`; a node at r costs
+  // `order` evaluations on each of max(sub, 2 min(R, r) / hmax) sub-intervals.
+  const double R = 0.5 * p.blur_diameter_px, h = scale / n.table_samples_per_scale;
+  const double end = R + std::numbers::sqrt2 * cap + 1.0, split = std::min(end, R + std::max(4.0, 32.0 * scale));
+  const double order = n.quadrature.order, sub = n.quadrature.subdivisions, hmax = 2.0 * scale / sub;
+  auto per_node = [&](double r) { return R == 0.0 ? 1.0 : order * std::max(sub, std::ceil(2.0 * std::min(R, r) / hmax)); };
+  TableCost c;
+  auto add = [&](double a, double b, double step) {  // midpoint sum of per_node over [a, b)
+    if (!(b > a)) return;
+    const double nodes = std::ceil((b - a) / step) + 6.0;
+    constexpr int kPieces = 256;
+    double evals = 0.0;
+    for (int k = 0; k < kPieces; ++k) evals += per_node(a + (k + 0.5) * (b - a) / kPieces);
+    c.nodes += nodes;
+    c.evaluations += evals / kPieces * nodes;
+  };
+  add(0.0, split, h);
+  add(split, end, 2.0 * h);
+  return c;
+}
+
+TableCost DefocusPsf::table_cost(const DefocusParams& p, const GaussianParams& core, const DefocusNumerics& n) {
+  p.validate();
+  n.validate();
+  const auto c = gaussian_core(core, n.quadrature);
+  return table_cost(p, c->radial_scale_px(), c->max_radius_px(), n);
+}
+
+TableCost DefocusPsf::table_cost(const DefocusParams& p, const AiryParams& core, const DefocusNumerics& n) {
+  p.validate();
+  n.validate();
+  const AiryPsf c(core, n.quadrature);
+  return table_cost(p, c.radial_scale_px(), c.max_radius_px(), n);
+}
+
 // Beyond the table (r >> R) the disc average of the core is its value plus
 // (R^2/8) Laplacian (mean-value expansion); for an r^-3 tail, p (1 + 9 R^2 / (8 r^2))
 // and, integrated from r outwards, (1 - EE_core(r)) (1 + 3 R^2 / (8 r^2)). The

@@ -97,6 +97,30 @@ PolychromaticPsf::PolychromaticPsf(const PolychromaticParams& p, const AiryParam
                        [this](double r) { return direct_profile(r); });
 }
 
+TableCost PolychromaticPsf::table_cost(const PolychromaticParams& p, const AiryParams& optics,
+                                       const PolychromaticNumerics& n, const DefocusParams* defocus) {
+  p.validate();
+  n.validate();
+  double scale = 0, cap = 0, count = 0;
+  for (const SpectralSample& s : spectral_samples(p)) {
+    if (s.weight == 0) continue;
+    AiryParams a = optics;
+    a.wavelength_m = s.wavelength_m;
+    const AiryPsf mono(a, n.quadrature);  // cheap: no table
+    scale = count == 0 ? mono.radial_scale_px() : std::min(scale, mono.radial_scale_px());
+    cap = std::max(cap, mono.max_radius_px());
+    ++count;
+  }
+  TableCost c;
+  c.nodes = std::ceil((std::numbers::sqrt2 * cap + 1.0) / (scale / n.table_samples_per_scale)) + 6.0;
+  c.evaluations = c.nodes * count;
+  if (defocus) {
+    defocus->validate();
+    c += DefocusPsf::table_cost(*defocus, scale, cap, DefocusNumerics{n.quadrature, n.table_samples_per_scale});
+  }
+  return c;
+}
+
 PolychromaticPsf::PolychromaticPsf(const PolychromaticParams& p, const AiryParams& optics,
                                    const DefocusParams& defocus, const PolychromaticNumerics& n)
     : PolychromaticPsf(p, optics, n) {

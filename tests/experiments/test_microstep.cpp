@@ -151,7 +151,7 @@ start_uy = 0.875
 )"),
       "s.toml");
   const auto t = trajectory(s, s.runs[0]);
-  const optics::Camera cam(s.base.camera);
+  const optics::Camera cam = s.base.camera_model();
   const auto p = cam.project(t[0].actual_x_deg, t[0].actual_y_deg);
   CHECK(p.x_px - std::floor(p.x_px) == Approx(0.125).margin(1e-9));
   CHECK(p.y_px - std::floor(p.y_px) == Approx(0.875).margin(1e-9));

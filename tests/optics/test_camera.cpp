@@ -21,7 +21,7 @@ double separation_arcsec(FieldAngles a, FieldAngles b) {
 }  // namespace
 
 TEST_CASE("Seed sensor: f = 1024 / tan 9 deg = 6465.3 px, 31.90 arcsec/px on axis", "[optics][camera]") {
-  Camera cam(CameraParams::seed_sensor());
+  Camera cam(CameraParams::seed_sensor(), FrameSize{2048, 2048});
   CHECK(cam.focal_length_px() == Approx(1024.0 / std::tan(9 * kDeg)).epsilon(1e-14));
   CHECK(cam.focal_length_px() == Approx(6465.28).margin(0.005));
   const PlateScale s = cam.plate_scale(0, 0);
@@ -39,8 +39,7 @@ TEST_CASE("Seed sensor: f = 1024 / tan 9 deg = 6465.3 px, 31.90 arcsec/px on axi
 
 TEST_CASE("Camera project and field_angles round-trip, with radial distortion", "[optics][camera]") {
   CameraParams p;
-  p.width_px = 2048;
-  p.height_px = 1536;
+  const FrameSize frame{2048, 1536};
   p.focal_length_m = 0.035;
   p.pixel_pitch_m = 5.5e-6;
   p.principal_x_px = 1030.2;
@@ -48,7 +47,7 @@ TEST_CASE("Camera project and field_angles round-trip, with radial distortion", 
   for (auto [k1, k2] : {std::pair{0.0, 0.0}, std::pair{-0.08, 0.02}, std::pair{0.05, -0.01}}) {
     p.k1 = k1;
     p.k2 = k2;
-    Camera cam(p);
+    Camera cam(p, frame);
     for (double fx = -8; fx <= 8; fx += 1.6)
       for (double fy = -6; fy <= 6; fy += 1.5) {
         const PixelPosition xy = cam.project(fx, fy);
@@ -62,7 +61,7 @@ TEST_CASE("Camera project and field_angles round-trip, with radial distortion", 
 }
 
 TEST_CASE("Camera field angle convention: a turntable rotation about y moves the star along x", "[optics][camera]") {
-  Camera cam(CameraParams::seed_sensor());
+  Camera cam(CameraParams::seed_sensor(), FrameSize{2048, 2048});
   // Direction (tan fx, 0, 1) is the boresight rotated by fx about the y axis.
   const PixelPosition a = cam.project(8.0, 0.0);
   CHECK(a.x_px == Approx(1023.5 + cam.focal_length_px() * std::tan(8 * kDeg)).epsilon(1e-14));
@@ -76,7 +75,7 @@ TEST_CASE("Camera plate scale equals the numerical derivative of the projection"
   CameraParams p = CameraParams::seed_sensor();
   p.k1 = -0.06;
   p.k2 = 0.01;
-  Camera cam(p);
+  Camera cam(p, FrameSize{});
   for (auto [fx, fy] : {std::pair{8.0, 0.0}, std::pair{4.0, 5.0}}) {
     const PlateScale s = cam.plate_scale(fx, fy);
     const double az = field_azimuth_rad(fx, fy), ex = std::cos(az), ey = std::sin(az);
@@ -94,14 +93,14 @@ TEST_CASE("Camera plate scale equals the numerical derivative of the projection"
 
 TEST_CASE("Camera parameters out of range are ParamErrors naming the key", "[optics][camera][params]") {
   using optics_test::param_error_key;
-  auto with = [](auto f) { CameraParams p = CameraParams::seed_sensor(); f(p); return [p] { Camera c(p); }; };
-  CHECK(param_error_key(with([](CameraParams& p) { p.width_px = 0; })) == "width_px");
+  auto with = [](auto f) { CameraParams p = CameraParams::seed_sensor(); f(p); return [p] { Camera c(p, FrameSize{}); }; };
+  CHECK(param_error_key([] { Camera c(CameraParams::seed_sensor(), FrameSize{0, 10}); }) == "width_px");
   CHECK(param_error_key(with([](CameraParams& p) { p.focal_length_m = 0.035; p.pixel_pitch_m = 5.5e-6; })) == "fov_x_deg");
   CHECK(param_error_key(with([](CameraParams& p) { p.fov_x_deg.reset(); })) == "focal_length_m");
   CHECK(param_error_key(with([](CameraParams& p) { p.fov_x_deg.reset(); p.focal_length_m = 0.035; })) == "pixel_pitch_m");
   CHECK(param_error_key(with([](CameraParams& p) { p.fov_x_deg = 190; })) == "fov_x_deg");
   // Strong barrel distortion folds the image over before the corners: not invertible.
   CHECK(param_error_key(with([](CameraParams& p) { p.k1 = -20; })) == "k1");
-  Camera cam(CameraParams::seed_sensor());
+  Camera cam(CameraParams::seed_sensor(), FrameSize{2048, 2048});
   CHECK(param_error_key([&] { cam.project(95.0, 0.0); }) == "field_x_deg");
 }

@@ -160,7 +160,7 @@ TEST_CASE("Bad input exits with code 2, a one-line message naming file and key, 
     const fs::path d = scratch("bad_missing");
     const Run r = run("render " + (d / "nope.toml").string() + " --out " + (d / "out").string(), d);
     CHECK(r.rc == 2);
-    CHECK_THAT(r.err, Contains("nope.toml") && Contains("cannot open"));
+    CHECK_THAT(r.err, Contains("nope.toml") && Contains("does not exist"));
     CHECK_FALSE(fs::exists(d / "out"));
   }
   SECTION("unknown format and unknown option") {

@@ -94,7 +94,8 @@ TEST_CASE("An unknown or misspelt key is reported with its line and the nearest 
   const std::string e = error_of(kBase + "[psf]\nsigmaa_px = 1.0\n");
   CHECK_THAT(e, Contains("bad.toml:7") && Contains("'psf.sigmaa_px'") && Contains("unknown key") &&
                     Contains("did you mean 'sigma_px'"));
-  CHECK_THAT(error_of(kBase + "[detectr]\nadc_bits = 8\n"), Contains("'detectr'") && Contains("unknown key"));
+  CHECK_THAT(error_of(kBase + "[detectr]\nadc_bits = 8\n"),
+             Contains("section [detectr]") && Contains("unknown section") && Contains("did you mean [detector]"));
   CHECK_THAT(error_of(kBase + "[[star]]\nx_px = 1\ny_px = 2\nelectrons = 5\nmagnitdue = 3\n"),
              Contains("'star[0].magnitdue'") && Contains("did you mean 'magnitude'"));
 }
@@ -127,7 +128,7 @@ TEST_CASE("A frame too large for this machine's memory is rejected before anythi
 
 TEST_CASE("A missing scenario or PSF file is reported with its path", "[scenario][bad-input]") {
   CHECK_THROWS_WITH(scene::load_scenario("/nonexistent/s.toml"),
-                    Contains("/nonexistent/s.toml") && Contains("cannot open"));
+                    Contains("/nonexistent/s.toml") && Contains("does not exist"));
   CHECK_THAT(error_of(kBase + "[psf]\nmodel = \"tabulated\"\nfile = \"/nonexistent/psf.fits\"\n"),
              Contains("'psf.file'") && Contains("/nonexistent/psf.fits"));
 }

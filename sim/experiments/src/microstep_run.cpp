@@ -107,7 +107,7 @@ void finish_steps(MeasuredRun& m) {
 // ---- geometry ------------------------------------------------------------------
 
 std::vector<TurntablePosition> trajectory(const MicrostepScenario& s, const RunSpec& run) {
-  const optics::Camera cam(s.base.camera);
+  const optics::Camera cam = s.base.camera_model();
   const double c = std::cos(run.direction_deg * kDeg), sn = std::sin(run.direction_deg * kDeg);
   double fx0 = run.tilt_deg * c, fy0 = run.tilt_deg * sn;
   if (run.start_ux || run.start_uy) {
@@ -139,7 +139,7 @@ std::vector<TurntablePosition> trajectory(const MicrostepScenario& s, const RunS
 }
 
 Window run_window(const MicrostepScenario& s, const std::vector<TurntablePosition>& traj) {
-  const optics::Camera cam(s.base.camera);
+  const optics::Camera cam = s.base.camera_model();
   double x_lo = 1e300, x_hi = -1e300, y_lo = 1e300, y_hi = -1e300;
   for (const auto& t : traj) {
     const auto p = cam.project(t.actual_x_deg, t.actual_y_deg);
@@ -149,7 +149,7 @@ Window run_window(const MicrostepScenario& s, const std::vector<TurntablePositio
     y_hi = std::max(y_hi, p.y_px);
   }
   const int w = s.microstep.window_px;
-  const int W = s.base.camera.width_px, H = s.base.camera.height_px;
+  const int W = s.base.detector.sensor.width_px, H = s.base.detector.sensor.height_px;
   const double cx = 0.5 * (x_lo + x_hi), cy = 0.5 * (y_lo + y_hi);
   if (!(cx >= 0 && cx <= W - 1 && cy >= 0 && cy <= H - 1))
     throw InputError(s.base.file + ": the micro-step trajectory (centre at pixel " + detail::fixed(cx, 1) + ", " +
@@ -226,7 +226,7 @@ struct RunRenderer {
   optics::PsfPtr star_psf;
 
   RunRenderer(const MicrostepScenario& sc, const RunSpec& r, const std::vector<TurntablePosition>& t)
-      : s(sc), run(r), traj(t), cam(sc.base.camera), det(sc.base.detector), psf(run_psf(sc, r)),
+      : s(sc), run(r), traj(t), cam(sc.base.camera_model()), det(sc.base.detector), psf(run_psf(sc, r)),
         win(run_window(sc, t)), fp(det.fixed_pattern(sc.base.seed, win)) {
     const FieldPoint f = run_field_point(r);
     star_psf = scene::build_psf(psf, f.x_deg, f.y_deg);
@@ -360,7 +360,7 @@ MeasuredRun measure_run_from_disk(const MicrostepScenario& s, const RunSpec& run
     throw InputError(csv_path.string() + ": " + std::to_string(groups.size()) +
                      " turntable position(s); a micro-step run needs at least 3");
   const std::filesystem::path dir = csv_path.has_parent_path() ? csv_path.parent_path() : ".";
-  const optics::Camera cam(s.base.camera);
+  const optics::Camera cam = s.base.camera_model();
   const FrameMeasurer measurer(s);
   MeasuredRun m;
   m.spec = run;

@@ -55,7 +55,7 @@ MicrostepParams load_microstep(const ParamTable& t, const scene::Scenario& base)
   if (travel) {
     if (!(*travel > 0.0)) t.fail("travel_px", "must be > 0 px");
     // Travel on the optical axis: plate scale at the principal point.
-    const double scale = optics::Camera(base.camera).plate_scale(0.0, 0.0).radial_arcsec_per_px;
+    const double scale = base.camera_model().plate_scale(0.0, 0.0).radial_arcsec_per_px;
     const double n = std::floor(*travel * scale / m.step_arcsec + 1e-9) + 1.0;
     if (n < 3) t.fail("travel_px", "gives fewer than 3 positions at this step");
     if (n > 100000) t.fail("travel_px", "gives more than 100000 positions at this step");
@@ -72,9 +72,9 @@ MicrostepParams load_microstep(const ParamTable& t, const scene::Scenario& base)
   m.turntable_error_arcsec = t.get_double("turntable_error_arcsec", m.turntable_error_arcsec);
   if (!(m.turntable_error_arcsec >= 0.0)) t.fail("turntable_error_arcsec", "must be >= 0");
   m.window_px = int_in(t, "window_px", m.window_px, 3, 4096);
-  if (m.window_px > base.camera.width_px || m.window_px > base.camera.height_px)
-    t.fail("window_px", "the window must fit in the " + std::to_string(base.camera.width_px) + " x " +
-                            std::to_string(base.camera.height_px) + " frame");
+  if (m.window_px > base.detector.sensor.width_px || m.window_px > base.detector.sensor.height_px)
+    t.fail("window_px", "the window must fit in the " + std::to_string(base.detector.sensor.width_px) + " x " +
+                            std::to_string(base.detector.sensor.height_px) + " frame");
   const auto e = t.opt_double("electrons"), mag = t.opt_double("magnitude");
   if (e && mag) t.fail("electrons", "give electrons or magnitude, not both");
   if (!e && !mag) t.fail("electrons", "the star needs electrons (per exposure) or magnitude");

@@ -134,13 +134,13 @@ double impr(const MethodResult* m) { return m ? m->metrics.step.improvement : kN
 
 void markdown_header(std::ostringstream& o, const MicrostepResults& r) {
   const MicrostepScenario& s = r.scenario;
-  const optics::Camera cam(s.base.camera);
+  const optics::Camera cam = s.base.camera_model();
   const double scale = cam.plate_scale(0, 0).radial_arcsec_per_px;
   o << "# Micro-step experiment (Hu 2017 section 3): " << s.base.file << "\n\n";
   o << s.runs.size() << " runs of " << s.microstep.positions << " positions x " << s.microstep.frames_per_position
     << " frames, turntable step " << fixed(s.microstep.step_arcsec, 2) << "\" (" << fixed(s.microstep.step_arcsec / scale)
     << " px on axis at " << fixed(scale, 2) << "\"/px), turntable error " << fixed(s.microstep.turntable_error_arcsec, 2)
-    << "\" (1 sigma per axis), " << s.base.camera.width_px << " x " << s.base.camera.height_px << " px";
+    << "\" (1 sigma per axis), " << s.base.detector.sensor.width_px << " x " << s.base.detector.sensor.height_px << " px";
   if (s.base.camera.fov_x_deg) o << ", FOV " << fixed(*s.base.camera.fov_x_deg, 1) << "°";
   o << ", " << s.base.detector.adc.adc_bits << "-bit ADC. Centroid: " << centroid_text(s) << ". Star "
     << fixed(s.microstep.electrons, 0) << " e- per exposure.\n\n";
@@ -339,7 +339,7 @@ void markdown_findings(std::ostringstream& o, const MicrostepResults& r) {
     }
   }
   // Noise floor from the turntable.
-  const optics::Camera cam(s.base.camera);
+  const optics::Camera cam = s.base.camera_model();
   const double tt = std::sqrt(2.0) * s.microstep.turntable_error_arcsec / cam.plate_scale(0, 0).radial_arcsec_per_px;
   o << "- Floor of std(DX) from the turntable error alone: sqrt(2) x " << fixed(s.microstep.turntable_error_arcsec, 2)
     << "\" = " << fixed(tt) << " px on axis; no compensation can go below it.\n";

@@ -36,7 +36,7 @@ void add_star(ImageD& img, const optics::Psf& psf, double x, double y, double el
   }
 }
 
-Scene::Scene(const scene::Scenario& s) : s_(s), camera_(s.camera), detector_(s.detector) {
+Scene::Scene(const scene::Scenario& s) : s_(s), camera_(s.camera_model()), detector_(s.detector) {
   stars_.reserve(s.stars.size());
   for (const auto& st : s.stars) {
     StarInstance in;

@@ -65,12 +65,13 @@ std::size_t ParamTable::line_of(const std::string& key) const {
   return tbl_->source().begin.line;
 }
 
+std::string ParamTable::where(const std::string& key) const {
+  const std::size_t line = key.empty() ? tbl_->source().begin.line : line_of(key);
+  return line > 0 ? ctx_->file + ":" + std::to_string(line) : ctx_->file;
+}
+
 void ParamTable::fail(const std::string& key, const std::string& reason) const {
-  std::ostringstream os;
-  os << ctx_->file;
-  if (const std::size_t line = line_of(key); line > 0) os << ":" << line;
-  os << ": key '" << qualified(key) << "': " << reason;
-  throw InputError(os.str());
+  throw InputError(where(key) + ": key '" + qualified(key) + "': " + reason);
 }
 
 const toml::node* ParamTable::lookup(const std::string& key) const {
@@ -109,6 +110,38 @@ std::optional<long long> ParamTable::opt_int(const std::string& key) const {
 
 long long ParamTable::get_int(const std::string& key, long long def) const {
   return opt_int(key).value_or(def);
+}
+
+std::optional<long long> ParamTable::opt_int_in(const std::string& key, long long lo, long long hi) const {
+  const auto v = opt_int(key);
+  if (v && (*v < lo || *v > hi))
+    fail(key, "must be in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " + std::to_string(*v));
+  return v;
+}
+
+long long ParamTable::get_int_in(const std::string& key, long long def, long long lo, long long hi) const {
+  return opt_int_in(key, lo, hi).value_or(def);
+}
+
+namespace {
+std::string num(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+}  // namespace
+
+std::optional<double> ParamTable::opt_double_in(const std::string& key, double lo, double hi,
+                                                const std::string& unit) const {
+  const auto v = opt_double(key);
+  if (v && !(*v >= lo && *v <= hi))
+    fail(key, "must be in [" + num(lo) + ", " + num(hi) + "]" + (unit.empty() ? "" : " " + unit) + ", got " + num(*v));
+  return v;
+}
+
+double ParamTable::get_double_in(const std::string& key, double def, double lo, double hi,
+                                 const std::string& unit) const {
+  return opt_double_in(key, lo, hi, unit).value_or(def);
 }
 
 bool ParamTable::get_bool(const std::string& key, bool def) const {
@@ -227,14 +260,27 @@ void ParamTable::check_table(const toml::table& t, const std::string& path) cons
     const std::string q = path.empty() ? key : path + "." + key;
     if (!ctx_->used.count(&v)) {
       std::ostringstream os;
-      os << ctx_->file << ":" << k.source().begin.line << ": key '" << q << "': unknown key";
       const auto it = ctx_->known.find(&t);
+      const bool asked = it != ctx_->known.end() && it->second.count(key);
       std::string best;
       std::size_t best_d = 4;  // suggest keys within edit distance 3
+      auto consider = [&](const std::string& cand) {
+        if (const std::size_t d = edit_distance(key, cand); d < best_d && !t.contains(cand)) best_d = d, best = cand;
+      };
       if (it != ctx_->known.end())
-        for (const auto& cand : it->second)
-          if (const std::size_t d = edit_distance(key, cand); d < best_d && !t.contains(cand))
-            best_d = d, best = cand;
+        for (const auto& cand : it->second) consider(cand);
+      if (path.empty() && v.is_table() && !asked) {  // a whole section
+        os << ctx_->file << ":" << k.source().begin.line << ": section [" << key << "]: ";
+        if (std::find(ctx_->sections.begin(), ctx_->sections.end(), key) != ctx_->sections.end()) {
+          os << "not read by " << ctx_->driver << " (remove it, or run the command that uses it)";
+        } else {
+          for (const auto& cand : ctx_->sections) consider(cand);
+          os << "unknown section";
+          if (!best.empty()) os << " (did you mean [" << best << "]?)";
+        }
+        throw InputError(os.str());
+      }
+      os << ctx_->file << ":" << k.source().begin.line << ": key '" << q << "': unknown key";
       if (!best.empty()) os << " (did you mean '" << best << "'?)";
       else if (it == ctx_->known.end() || it->second.empty()) os << " (this table takes no parameters here)";
       throw InputError(os.str());

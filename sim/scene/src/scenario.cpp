@@ -2,11 +2,13 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
+#include <iomanip>
+#include <limits>
 #include <sstream>
-#include <unistd.h>
+#include <set>
 
 #include "starsim/core/error.h"
+#include "starsim/core/limits.h"
 #include "starsim/io/frames.h"
 #include "starsim/scene/param_table.h"
 
@@ -15,46 +17,64 @@ namespace starsim::scene {
 namespace {
 
 constexpr double kMm = 1e-3, kUm = 1e-6, kNm = 1e-9;
+// Bytes per pixel the render driver holds for the full frame (parse_scenario).
+constexpr double kRenderBytesPerPixel = 40.0;
 
-// Runs a Params::validate() and turns its ParamError into a file/line error
-// about the same key in table t.
-template <class P>
-void validate_in(const P& p, const ParamTable& t) {
+std::string io_num(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+// Model parameter names -> the keys a scenario spells (units in the name).
+using Renames = std::initializer_list<std::pair<const char*, const char*>>;
+std::string user_key(const std::string& k, Renames renames) {
+  for (const auto& [from, to] : renames)
+    if (k == from) return to;
+  return k;
+}
+
+// Runs validate() and turns its ParamError into a file/line error about the
+// key the user wrote in table t (renames map model names to scenario keys).
+template <class F>
+void validate_in(const F& validate, const ParamTable& t, Renames renames = {}) {
   try {
-    p.validate();
+    validate();
   } catch (const ParamError& e) {
-    t.fail(e.key(), e.reason());
+    t.fail(user_key(e.key(), renames), e.reason());
   }
 }
 
-double positive(const ParamTable& t, const std::string& key, double v) {
-  if (!(v > 0)) t.fail(key, "must be > 0, got " + std::to_string(v));
+// Optional positive number, at most `max` (same unit).
+std::optional<double> opt_positive(const ParamTable& t, const std::string& key, double max, const std::string& unit) {
+  const auto v = t.opt_double(key);
+  if (v && !(*v > 0 && *v <= max))
+    t.fail(key, "must be in (0, " + io_num(max) + "] " + unit + ", got " + io_num(*v));
   return v;
 }
 
 // ---- [camera] -------------------------------------------------------------
-optics::CameraParams load_camera(const ParamTable& t) {
+// The frame size goes to the sensor (its one home), the rest to the camera.
+optics::CameraParams load_camera(const ParamTable& t, detector::SensorParams& sensor) {
   optics::CameraParams c;
-  const long long w = t.get_int("width_px", c.width_px), h = t.get_int("height_px", c.height_px);
-  if (w < 1 || w > 65536) t.fail("width_px", "must be in 1..65536, got " + std::to_string(w));
-  if (h < 1 || h > 65536) t.fail("height_px", "must be in 1..65536, got " + std::to_string(h));
-  c.width_px = int(w);
-  c.height_px = int(h);
-  if (const auto pitch = t.opt_double("pixel_pitch_um")) c.pixel_pitch_m = positive(t, "pixel_pitch_um", *pitch) * kUm;
-  const auto f = t.opt_double("focal_length_mm");
+  sensor.width_px = int(t.get_int_in("width_px", sensor.width_px, 1, 65536));
+  sensor.height_px = int(t.get_int_in("height_px", sensor.height_px, 1, 65536));
+  if (const auto pitch = opt_positive(t, "pixel_pitch_um", 1000.0, "um")) c.pixel_pitch_m = *pitch * kUm;
+  const auto f = opt_positive(t, "focal_length_mm", 1e5, "mm");
   const auto fov = t.opt_double("fov_x_deg");
   if (f && fov) t.fail("fov_x_deg", "give either focal_length_mm or fov_x_deg, not both");
   if (!f && !fov) t.fail("focal_length_mm", "the camera needs focal_length_mm (with pixel_pitch_um) or fov_x_deg");
   if (f) {
-    c.focal_length_m = positive(t, "focal_length_mm", *f) * kMm;
+    c.focal_length_m = *f * kMm;
     if (!c.pixel_pitch_m) t.fail("focal_length_mm", "focal_length_mm needs pixel_pitch_um");
   }
   if (fov) c.fov_x_deg = *fov;
-  c.principal_x_px = t.opt_double("principal_x_px");
-  c.principal_y_px = t.opt_double("principal_y_px");
+  c.principal_x_px = t.opt_double_in("principal_x_px", -kMaxPositionPx, kMaxPositionPx, "px");
+  c.principal_y_px = t.opt_double_in("principal_y_px", -kMaxPositionPx, kMaxPositionPx, "px");
   c.k1 = t.get_double("k1", 0.0);
   c.k2 = t.get_double("k2", 0.0);
-  validate_in(c, t);
+  validate_in([&] { c.validate(sensor.size()); }, t,
+              {{"focal_length_m", "focal_length_mm"}, {"pixel_pitch_m", "pixel_pitch_um"}});
   return c;
 }
 
@@ -66,7 +86,7 @@ optics::PhotometryParams load_photometry(const ParamTable& t) {
   p.transmission = t.get_double("transmission", p.transmission);
   p.qe = t.get_double("qe", p.qe);
   p.band_factor = t.get_double("band_factor", p.band_factor);
-  validate_in(p, t);
+  validate_in([&] { p.validate(); }, t, {{"aperture_m", "aperture_mm"}});
   return p;
 }
 
@@ -91,26 +111,39 @@ void load_gaussian(const ParamTable& t, optics::GaussianParams& g) {
     g.sigma_y_px = optics::GaussianParams::sigma_from_fwhm(*fy);
   }
   g.angle_deg = t.get_double("angle_deg", g.angle_deg);
+  // Report against the key the user wrote.
+  auto written = [&](const std::string& k) {
+    if (sigma) return std::string("sigma_px");
+    if (fwhm) return std::string("fwhm_px");
+    if (fx && k != "angle_deg") return std::string(k == "sigma_x_px" ? "fwhm_x_px" : "fwhm_y_px");
+    return k;
+  };
   try {
     g.validate();
-  } catch (const ParamError& e) {  // report against the key the user wrote
-    std::string key = e.key();
-    if (sigma) key = "sigma_px";
-    else if (fwhm) key = "fwhm_px";
-    else if (fx && key != "angle_deg") key = key == "sigma_x_px" ? "fwhm_x_px" : "fwhm_y_px";
-    t.fail(key, e.reason());
+  } catch (const ParamError& e) {
+    t.fail(written(e.key()), e.reason());
   }
+  for (const auto& [k, v] : {std::pair{"sigma_x_px", g.sigma_x_px}, std::pair{"sigma_y_px", g.sigma_y_px}})
+    if (v > kMaxPsfWidthPx)
+      t.fail(written(k), "a Gaussian sigma of " + io_num(v) + " px is wider than the " + io_num(kMaxPsfWidthPx) +
+                             " px starsim renders (the star would spread over millions of pixels)");
 }
 
 void load_airy(const ParamTable& t, const Scenario& s, optics::AiryParams& a) {
-  a.wavelength_m = t.get_double("wavelength_nm", 550.0) * kNm;
-  a.aperture_m = t.get_double("aperture_mm", s.photometry.aperture_m / kMm) * kMm;
+  a.wavelength_m = t.get_double_in("wavelength_nm", 550.0, 50.0, 50000.0, "nm") * kNm;
+  a.aperture_m = opt_positive(t, "aperture_mm", 1e5, "mm").value_or(s.photometry.aperture_m / kMm) * kMm;
   a.obscuration = t.get_double("obscuration", 0.0);
   if (!s.camera.pixel_pitch_m)
     t.fail("model", "diffraction PSFs need the pixel size: set camera.pixel_pitch_um");
   a.pixel_pitch_m = *s.camera.pixel_pitch_m;
-  a.focal_length_m = optics::Camera(s.camera).focal_length_px() * a.pixel_pitch_m;
-  validate_in(a, t);
+  a.focal_length_m = s.camera.focal_length_px(s.detector.sensor.size()) * a.pixel_pitch_m;
+  validate_in([&] { a.validate(); }, t, {{"aperture_m", "aperture_mm"}, {"wavelength_m", "wavelength_nm"}});
+  // The Airy pattern must be resolvable and renderable: first dark ring 0.01 .. kMaxPsfWidthPx px.
+  const double zero = a.first_zero_px();
+  if (!(zero >= 0.01 && zero <= kMaxPsfWidthPx))
+    t.fail(t.has("aperture_mm") ? "aperture_mm" : "wavelength_nm",
+           "puts the first Airy dark ring at " + io_num(zero) + " px (1.22 lambda N / pitch); it must be in [0.01, " +
+               io_num(kMaxPsfWidthPx) + "] px");
 }
 
 void load_blur(const ParamTable& t, const optics::AiryParams& optics_for_n, optics::DefocusParams& d) {
@@ -125,6 +158,32 @@ void load_blur(const ParamTable& t, const optics::AiryParams& optics_for_n, opti
   } catch (const ParamError& e) {
     t.fail(px ? "defocus_blur_px" : "defocus_um", e.reason());
   }
+}
+
+// A PSF table must be buildable in reasonable time and memory (checked
+// before it is built): at most kMaxTableEvaluations profile evaluations.
+constexpr double kMaxTableEvaluations = 4e9;
+void check_table_cost(const ParamTable& t, const optics::TableCost& c, const std::string& key) {
+  if (c.evaluations > kMaxTableEvaluations) {
+    std::ostringstream os;
+    os << "the PSF profile table would take about " << std::setprecision(2) << c.evaluations
+       << " profile evaluations (more than " << kMaxTableEvaluations
+       << "): reduce it, or coarsen psf.quadrature (order, subdivisions, table_samples_per_scale)";
+    t.fail(key, os.str());
+  }
+  if (const std::string m = memory_excess(c.bytes(), "the PSF profile table"); !m.empty()) t.fail(key, m);
+}
+
+optics::QuadratureParams load_quadrature(const ParamTable& t) {
+  const ParamTable q = t.sub("quadrature");
+  optics::QuadratureParams p;
+  p.order = int(q.get_int_in("order", p.order, 1, 64));
+  p.subdivisions = int(q.get_int_in("subdivisions", p.subdivisions, 1, 64));
+  return p;
+}
+
+int table_samples(const ParamTable& t) {  // 0 = the model's default
+  return int(t.sub("quadrature").get_int_in("table_samples_per_scale", 0, 0, 4096));
 }
 
 PsfSpec load_psf(const ParamTable& t, const Scenario& s, const std::string& base_dir) {
@@ -148,6 +207,14 @@ PsfSpec load_psf(const ParamTable& t, const Scenario& s, const std::string& base
         t.fail("sigma_px", "a defocus core must be a circular Gaussian (sigma_px or fwhm_px)");
     }
     load_blur(t, p.airy, p.defocus);
+    p.table_samples_per_scale = table_samples(t);
+    optics::DefocusNumerics n;
+    n.quadrature = load_quadrature(t);
+    if (p.table_samples_per_scale > 0) n.table_samples_per_scale = p.table_samples_per_scale;
+    check_table_cost(t,
+                     p.defocus_airy_core ? optics::DefocusPsf::table_cost(p.defocus, p.airy, n)
+                                         : optics::DefocusPsf::table_cost(p.defocus, p.gaussian, n),
+                     t.has("defocus_um") ? "defocus_um" : "defocus_blur_px");
   } else if (model == "polychromatic") {
     p.model = PsfModel::Polychromatic;
     load_airy(t, s, p.airy);
@@ -155,7 +222,10 @@ PsfSpec load_psf(const ParamTable& t, const Scenario& s, const std::string& base
     pc.temperature_K = t.get_double("temperature_K", pc.temperature_K);
     pc.wavelength_min_m = t.get_double("wavelength_min_nm", pc.wavelength_min_m / kNm) * kNm;
     pc.wavelength_max_m = t.get_double("wavelength_max_nm", pc.wavelength_max_m / kNm) * kNm;
-    pc.wavelength_samples = int(t.get_int("samples", pc.wavelength_samples));
+    pc.wavelength_samples = int(t.get_int_in("samples", pc.wavelength_samples, 1, 256));
+    pc.temperature_K = t.get_double_in("temperature_K", pc.temperature_K, 100.0, 1e6, "K");
+    pc.wavelength_min_m = t.get_double_in("wavelength_min_nm", pc.wavelength_min_m / kNm, 50.0, 50000.0, "nm") * kNm;
+    pc.wavelength_max_m = t.get_double_in("wavelength_max_nm", pc.wavelength_max_m / kNm, 50.0, 50000.0, "nm") * kNm;
     if (const auto curve = t.opt_pairs("qe_curve"))  // [[wavelength_nm, qe], ...]
       for (const auto& [nm, qe] : *curve) pc.qe_curve.push_back({nm * kNm, qe});
     load_blur(t, p.airy, p.defocus);
@@ -168,6 +238,19 @@ PsfSpec load_psf(const ParamTable& t, const Scenario& s, const std::string& base
              : k == "wavelength_max_m" ? "wavelength_max_nm"
                                        : k,
              e.reason());
+    }
+    p.table_samples_per_scale = table_samples(t);
+    optics::PolychromaticNumerics n;
+    n.quadrature = load_quadrature(t);
+    if (p.table_samples_per_scale > 0) n.table_samples_per_scale = p.table_samples_per_scale;
+    try {
+      check_table_cost(t,
+                       optics::PolychromaticPsf::table_cost(pc, p.airy, n,
+                                                            p.defocus.blur_diameter_px > 0 ? &p.defocus : nullptr),
+                       p.defocus.blur_diameter_px > 0 ? (t.has("defocus_um") ? "defocus_um" : "defocus_blur_px")
+                                                      : "samples");
+    } catch (const ParamError& e) {
+      t.fail(e.key(), e.reason());
     }
   } else {
     p.model = PsfModel::Tabulated;
@@ -185,8 +268,8 @@ PsfSpec load_psf(const ParamTable& t, const Scenario& s, const std::string& base
     auto table = std::make_shared<ImageD>(convert<double>(img));
     table->set_origin(0, 0);
     p.table = table;
-    p.tabulated.sample_px = t.get_double("sample_px", p.tabulated.sample_px);
-    validate_in(p.tabulated, t);
+    p.tabulated.sample_px = t.get_double_in("sample_px", p.tabulated.sample_px, 1e-3, 1000.0, "px");
+    validate_in([&] { p.tabulated.validate(); }, t);
     try {
       optics::TabulatedPsf check(*p.table, p.tabulated);
     } catch (const ParamError& e) {
@@ -194,14 +277,8 @@ PsfSpec load_psf(const ParamTable& t, const Scenario& s, const std::string& base
     }
   }
 
-  const ParamTable q = t.sub("quadrature");
-  p.quadrature.order = int(q.get_int("order", p.quadrature.order));
-  p.quadrature.subdivisions = int(q.get_int("subdivisions", p.quadrature.subdivisions));
-  if (p.quadrature.order < 1 || p.quadrature.order > 64) q.fail("order", "must be in 1..64");
-  if (p.quadrature.subdivisions < 1 || p.quadrature.subdivisions > 64) q.fail("subdivisions", "must be in 1..64");
-  p.table_samples_per_scale = int(q.get_int("table_samples_per_scale", 0));
-  if (p.table_samples_per_scale < 0 || p.table_samples_per_scale > 4096)
-    q.fail("table_samples_per_scale", "must be in 0..4096 (0 = model default)");
+  p.quadrature = load_quadrature(t);
+  p.table_samples_per_scale = table_samples(t);
 
   if (t.has_table("field")) {
     if (p.model != PsfModel::Gaussian || p.gaussian.sigma_x_px != p.gaussian.sigma_y_px)
@@ -214,17 +291,14 @@ PsfSpec load_psf(const ParamTable& t, const Scenario& s, const std::string& base
     fp.coma_px_per_deg = f.get_double("coma_px_per_deg", fp.coma_px_per_deg);
     fp.coma_fraction = f.get_double("coma_fraction", fp.coma_fraction);
     fp.coma_sigma_factor = f.get_double("coma_sigma_factor", fp.coma_sigma_factor);
-    validate_in(fp, f);
+    validate_in([&] { fp.validate(); }, f);
     p.field_dependent = true;
   }
   return p;
 }
 
 // ---- [detector] -------------------------------------------------------------------
-detector::DetectorParams load_detector(const ParamTable& t, const optics::CameraParams& cam) {
-  detector::DetectorParams d;
-  d.sensor.width_px = cam.width_px;
-  d.sensor.height_px = cam.height_px;
+void load_detector(const ParamTable& t, detector::DetectorParams& d) {
   auto& r = d.response;
   r.fill_x = t.get_double("fill_x", r.fill_x);
   r.fill_y = t.get_double("fill_y", r.fill_y);
@@ -254,18 +328,27 @@ detector::DetectorParams load_detector(const ParamTable& t, const optics::Camera
   d.full_well.blooming = t.get_bool("blooming", d.full_well.blooming);
   d.adc.gain_e_per_dn = t.get_double("gain_e_per_dn", d.adc.gain_e_per_dn);
   d.adc.bias_dn = t.get_double("bias_dn", d.adc.bias_dn);
-  const long long bits = t.get_int("adc_bits", d.adc.adc_bits);
-  if (bits < 1 || bits > 16) t.fail("adc_bits", "must be in 1..16, got " + std::to_string(bits));
-  d.adc.adc_bits = int(bits);
-  validate_in(d, t);
-  return d;
+  d.adc.adc_bits = int(t.get_int_in("adc_bits", d.adc.adc_bits, 1, 16));
+  validate_in([&] { d.validate(); }, t);
+  // Electron counts and rates beyond kMaxElectrons are refused as absurd (they
+  // would overflow the noise samplers' exact arithmetic).
+  for (const char* k : {"background_e_per_px_s", "dark_current_e_per_s", "dsnu_e_per_s", "hot_pixel_rate_e_per_s",
+                        "read_noise_e", "full_well_e"})
+    if (const auto v = t.opt_double(k); v && *v > kMaxElectrons)
+      t.fail(k, "must be at most " + io_num(kMaxElectrons) + " e-, got " + io_num(*v));
+  if (const auto g = t.opt_double("gain_e_per_dn"); g && (*g < 1e-6 || *g > 1e9))
+    t.fail("gain_e_per_dn", "must be in [1e-06, 1e+09] e-/DN, got " + io_num(*g));
+  if (const auto b = t.opt_double("bias_dn"); b && *b > 65535)
+    t.fail("bias_dn", "must be at most 65535 DN (the 16-bit ADC range), got " + io_num(*b));
 }
 
-StarSpec load_star(const ParamTable& t, int id, const Scenario& s, const std::string& base_dir) {
+StarSpec load_star(const ParamTable& t, std::int64_t id, const Scenario& s, const optics::Camera& cam,
+                   const std::string& base_dir) {
   StarSpec st;
-  st.id = int(t.get_int("id", id));
-  st.x_px = t.opt_double("x_px");
-  st.y_px = t.opt_double("y_px");
+  st.where = t.where();
+  st.id = t.get_int_in("id", id, 0, 9007199254740992LL);  // 2^53: exact in JSON readers
+  st.x_px = t.opt_double_in("x_px", -kMaxPositionPx, kMaxPositionPx, "px");
+  st.y_px = t.opt_double_in("y_px", -kMaxPositionPx, kMaxPositionPx, "px");
   st.field_x_deg = t.opt_double("field_x_deg");
   st.field_y_deg = t.opt_double("field_y_deg");
   const bool pix = st.x_px || st.y_px, field = st.field_x_deg || st.field_y_deg;
@@ -274,25 +357,75 @@ StarSpec load_star(const ParamTable& t, int id, const Scenario& s, const std::st
   if (pix && !(st.x_px && st.y_px)) t.fail(st.x_px ? "y_px" : "x_px", "x_px and y_px go together");
   if (field && !(st.field_x_deg && st.field_y_deg))
     t.fail(st.field_x_deg ? "field_y_deg" : "field_x_deg", "field_x_deg and field_y_deg go together");
-  if (field && (std::abs(*st.field_x_deg) >= 89.0 || std::abs(*st.field_y_deg) >= 89.0))
-    t.fail("field_x_deg", "field angles must be within +-89 deg");
-  st.magnitude = t.opt_double("magnitude");
-  st.electrons = t.opt_double("electrons");
+  if (field) {
+    for (const char* k : {"field_x_deg", "field_y_deg"})
+      if (std::abs(*t.opt_double(k)) >= 89.0) t.fail(k, "field angles must be within +-89 deg");
+    const optics::PixelPosition p = cam.project(*st.field_x_deg, *st.field_y_deg);
+    if (!(std::abs(p.x_px) <= kMaxPositionPx && std::abs(p.y_px) <= kMaxPositionPx))
+      t.fail("field_x_deg", "projects to pixel (" + io_num(p.x_px) + ", " + io_num(p.y_px) + "), more than " +
+                                io_num(kMaxPositionPx) + " px from the frame");
+  }
+  st.magnitude = t.opt_double_in("magnitude", -30.0, 40.0, "mag");
+  st.electrons = t.opt_double_in("electrons", 0.0, kMaxElectrons, "e-");
   if (st.magnitude && st.electrons) t.fail("electrons", "give magnitude or electrons, not both");
   if (!st.magnitude && !st.electrons) t.fail("magnitude", "a star needs magnitude or electrons");
-  if (st.electrons && !(*st.electrons >= 0)) t.fail("electrons", "must be >= 0");
-  if (st.magnitude && (*st.magnitude < -30 || *st.magnitude > 40)) t.fail("magnitude", "must be in -30..40");
+  if (st.magnitude) {
+    const double e = optics::Photometry(s.photometry).electrons(*st.magnitude, s.exposure_s);
+    if (!(e <= kMaxElectrons))
+      t.fail("magnitude", "gives " + io_num(e) + " e- per exposure, more than " + io_num(kMaxElectrons));
+  }
   if (t.has_table("psf")) st.psf = load_psf(t.sub("psf"), s, base_dir);
   return st;
 }
 
 }  // namespace
 
+const std::vector<std::string>& all_sections() {
+  static const std::vector<std::string> s{"scene",     "camera", "photometry", "psf",          "detector", "render",
+                                          "output",    "star",   "microstep",  "centroid",     "compensation",
+                                          "report"};
+  return s;
+}
+
 Scenario parse_scenario(const std::string& text, const std::string& file_name, const std::string& base_dir) {
   const toml::table root = parse_toml(text, file_name);
   const ParamTable t(root, file_name);
+  t.set_driver("starsim render", all_sections());
   Scenario s = parse_scenario_tables(t, text, file_name, base_dir);
+
+  const ParamTable sc = t.sub("scene");
+  s.frames = int(sc.get_int_in("frames", s.frames, 1, 1000000));
+
+  const ParamTable o = t.sub("output");
+  if (const auto f = o.opt_strings("formats")) {
+    if (f->empty()) o.fail("formats", "list at least one of \"exr\", \"png\", \"fits\"");
+    std::set<std::string> seen;
+    for (const auto& x : *f) {
+      if (x != "exr" && x != "png" && x != "fits") o.fail("formats", "'" + x + "' is not one of exr, png, fits");
+      if (!seen.insert(x).second) o.fail("formats", "'" + x + "' is listed twice");
+    }
+    s.output.formats = *f;
+  }
+  s.output.electrons_channel = o.get_bool("electrons_channel", s.output.electrons_channel);
+
+  const optics::Camera cam = s.camera_model();
+  std::set<std::int64_t> ids;
+  const auto stars = t.tables("star");
+  for (std::size_t i = 0; i < stars.size(); ++i) {
+    s.stars.push_back(load_star(stars[i], std::int64_t(i), s, cam, base_dir));
+    if (!ids.insert(s.stars.back().id).second)
+      stars[i].fail("id", "star id " + std::to_string(s.stars.back().id) +
+                              " is used twice (ids default to the star's index in the file)");
+  }
   t.check_unused();
+
+  // The render driver holds the full frame: expected electrons (double), the
+  // fixed patterns (2 float), the noise-free electrons channel (double, then
+  // float), the DN frame (float) and a writer's buffer (<= 8 bytes).
+  check_memory(kRenderBytesPerPixel * double(s.detector.sensor.width_px) * double(s.detector.sensor.height_px),
+               t.sub("camera").where("width_px") + ": key 'camera.width_px'",
+               "a " + std::to_string(s.detector.sensor.width_px) + " x " + std::to_string(s.detector.sensor.height_px) +
+                   " px frame");
   return s;
 }
 
@@ -303,58 +436,26 @@ Scenario parse_scenario_tables(const ParamTable& t, const std::string& text, con
   s.text = text;
 
   const ParamTable sc = t.sub("scene");
-  s.exposure_s = sc.get_double("exposure_s", s.exposure_s);
-  if (!(s.exposure_s >= 0) || s.exposure_s > 1e6) sc.fail("exposure_s", "must be in [0, 1e6] s");
-  const long long frames = sc.get_int("frames", s.frames);
-  if (frames < 1 || frames > 1000000) sc.fail("frames", "must be in 1..1000000");
-  s.frames = int(frames);
-  const long long seed = sc.get_int("seed", (long long)s.seed);
-  if (seed < 0) sc.fail("seed", "must be >= 0");
-  s.seed = std::uint64_t(seed);
+  s.exposure_s = sc.get_double_in("exposure_s", s.exposure_s, 0.0, 1e6, "s");
+  s.seed = std::uint64_t(sc.get_int_in("seed", (long long)s.seed, 0, std::numeric_limits<long long>::max()));
 
-  s.camera = load_camera(t.sub("camera"));
+  s.camera = load_camera(t.sub("camera"), s.detector.sensor);
   s.photometry = load_photometry(t.sub("photometry"));
   s.psf = load_psf(t.sub("psf"), s, base_dir);
-  s.detector = load_detector(t.sub("detector"), s.camera);
+  load_detector(t.sub("detector"), s.detector);
 
   const ParamTable r = t.sub("render");
   s.render.flux_eps = r.get_double("flux_eps", s.render.flux_eps);
   if (!(s.render.flux_eps > 0 && s.render.flux_eps < 0.1)) r.fail("flux_eps", "must be in (0, 0.1)");
-  const long long maxr = r.get_int("max_radius_px", s.render.max_radius_px);
-  if (maxr < 1 || maxr > 4096) r.fail("max_radius_px", "must be in 1..4096");
-  s.render.max_radius_px = int(maxr);
-
-  const ParamTable o = t.sub("output");
-  if (const auto f = o.opt_strings("formats")) {
-    for (const auto& x : *f)
-      if (x != "exr" && x != "png" && x != "fits") o.fail("formats", "'" + x + "' is not one of exr, png, fits");
-    s.output.formats = *f;
-  }
-  s.output.electrons_channel = o.get_bool("electrons_channel", s.output.electrons_channel);
-
-  int id = 0;
-  for (const ParamTable& st : t.tables("star")) s.stars.push_back(load_star(st, id++, s, base_dir));
-
-  // A frame must fit in memory: the renderer holds about 24 bytes per pixel
-  // (double expected electrons, double mean, float DN and format buffers).
-  const double bytes = 24.0 * double(s.camera.width_px) * double(s.camera.height_px);
-  const double phys = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
-  if (phys > 0 && bytes > 0.5 * phys) {
-    std::ostringstream os;
-    os << "frame " << s.camera.width_px << " x " << s.camera.height_px << " needs about "
-       << bytes / 1e9 << " GB, more than half of this machine's memory (" << phys / 1e9 << " GB)";
-    t.sub("camera").fail("width_px", os.str());
-  }
+  s.render.max_radius_px = int(r.get_int_in("max_radius_px", s.render.max_radius_px, 1, 4096));
   return s;
 }
 
+std::string read_scenario_text(const std::string& path) { return read_text_file(path, kMaxScenarioBytes, "scenario"); }
+
 Scenario load_scenario(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open scenario file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
   const std::filesystem::path p(path);
-  return parse_scenario(ss.str(), path, p.has_parent_path() ? p.parent_path().string() : ".");
+  return parse_scenario(read_scenario_text(path), path, p.has_parent_path() ? p.parent_path().string() : ".");
 }
 
 }  // namespace starsim::scene

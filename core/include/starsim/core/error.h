@@ -4,6 +4,9 @@
 //    name exactly as the scenario spells it, so the loader can add file/line.
 //  - InputError: a fully formatted one-line message about user input
 //    ("file:line: key 'k': reason"); the CLI prints it and exits with code 2.
+//  - OutputError: writing a result failed (disk full, file-size limit, no
+//    permission); "path: reason", naming the file it hit. The CLI exits 1:
+//    the input was fine, the machine refused the output.
 #include <stdexcept>
 #include <string>
 
@@ -21,6 +24,11 @@ class ParamError : public std::invalid_argument {
 };
 
 class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class OutputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };

@@ -2,8 +2,6 @@
 // Camera: pinhole projection with radial distortion, field angles <-> pixels.
 //
 //   parameter        unit  default        meaning
-//   width_px         px    2048           detector columns (> 0)
-//   height_px        px    2048           detector rows (> 0)
 //   focal_length_m   m     unset          focal length; needs pixel_pitch_m  } exactly one
 //   fov_x_deg        deg   unset          full horizontal field of view      } of the two
 //   pixel_pitch_m    m     unset          pixel pitch (required with focal_length_m)
@@ -24,13 +22,22 @@
 // => f = 1024 / tan 9 deg = 6465.3 px, 31.90 arcsec/px on axis (31.64 arcsec/px
 // is the FOV-average 18 deg / 2048 px).
 // Field height H: angle between the star and the boresight, atan(sqrt(X^2 + Y^2)).
+//
+// The frame size (W x H pixels) is not a camera parameter: it belongs to the
+// sensor (detector::SensorParams, the one place it is stored) and is passed
+// to the camera when it is built, so the projection and the rendered frame
+// can never disagree.
 #include <optional>
 
 namespace starsim::optics {
 
-struct CameraParams {
+// Frame size in pixels, as the sensor defines it (detector::SensorParams::size()).
+struct FrameSize {
   int width_px = 2048;
   int height_px = 2048;
+};
+
+struct CameraParams {
   std::optional<double> focal_length_m;
   std::optional<double> fov_x_deg;
   std::optional<double> pixel_pitch_m;
@@ -39,17 +46,18 @@ struct CameraParams {
   double k1 = 0.0;
   double k2 = 0.0;
 
-  // The seed's sensor: 2048 x 2048 px, 18 deg FOV, no distortion.
+  // The seed's camera: 18 deg FOV across its 2048 x 2048 px sensor, no distortion.
   static CameraParams seed_sensor() {
     CameraParams p;
     p.fov_x_deg = 18.0;
     return p;
   }
-  // Focal length in pixels (after validate()).
-  double focal_length_px() const;
-  // Throws ParamError(field name, reason); "k1" when the distortion folds over
-  // (r_d(r) not increasing) before the frame corners are reached.
-  void validate() const;
+  // Focal length in pixels on a frame `frame` wide (after validate()).
+  double focal_length_px(const FrameSize& frame) const;
+  // Throws ParamError(field name, reason); "width_px"/"height_px" for a frame
+  // smaller than 1 px; "k1" when the distortion folds over (r_d(r) not
+  // increasing) before the corners of `frame` are reached.
+  void validate(const FrameSize& frame) const;
 };
 
 struct PixelPosition {
@@ -75,9 +83,10 @@ double field_azimuth_rad(double field_x_deg, double field_y_deg);
 
 class Camera {
  public:
-  explicit Camera(const CameraParams& p);
+  Camera(const CameraParams& p, const FrameSize& frame);
 
   const CameraParams& params() const { return p_; }
+  const FrameSize& frame() const { return frame_; }
   double focal_length_px() const { return f_; }
   double principal_x_px() const { return cx_; }
   double principal_y_px() const { return cy_; }
@@ -95,6 +104,7 @@ class Camera {
 
  private:
   CameraParams p_;
+  FrameSize frame_;
   double f_ = 0, cx_ = 0, cy_ = 0;
 };
 

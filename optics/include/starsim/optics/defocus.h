@@ -66,6 +66,14 @@ class DefocusPsf final : public RadialPsf {
   // Any radially symmetric core with unit flux.
   DefocusPsf(const DefocusParams& p, std::shared_ptr<const RadialPsf> core, const DefocusNumerics& n = {});
 
+  // Cost of the profile table of a blur of `p` over a core of radial scale
+  // `core_scale_px` and radius cap `core_cap_px` (as the constructor builds it).
+  static TableCost table_cost(const DefocusParams& p, double core_scale_px, double core_cap_px,
+                              const DefocusNumerics& n = {});
+  // The same for the cores of the constructors (validates like them: ParamError).
+  static TableCost table_cost(const DefocusParams& p, const GaussianParams& core, const DefocusNumerics& n = {});
+  static TableCost table_cost(const DefocusParams& p, const AiryParams& core, const DefocusNumerics& n = {});
+
   const DefocusParams& params() const { return p_; }
   const RadialPsf& core() const { return *core_; }
   double blur_radius_px() const { return 0.5 * p_.blur_diameter_px; }

@@ -79,6 +79,11 @@ class PolychromaticPsf final : public RadialPsf {
   PolychromaticPsf(const PolychromaticParams& p, const AiryParams& optics, const DefocusParams& defocus,
                    const PolychromaticNumerics& n = {});
 
+  // Cost of the tables the constructor builds (the summed profile, and with
+  // `defocus` the blurred one); validates p, optics and n (ParamError).
+  static TableCost table_cost(const PolychromaticParams& p, const AiryParams& optics,
+                              const PolychromaticNumerics& n = {}, const DefocusParams* defocus = nullptr);
+
   std::span<const SpectralSample> samples() const { return samples_; }
   // Photon-weighted mean wavelength of the detected light.
   double mean_wavelength_m() const;

@@ -49,6 +49,19 @@ class RadialPsf : public Psf {
   using Psf::Psf;
 };
 
+// What building a profile table costs, known before it is built (so absurd
+// parameters are refused instead of exhausting memory or time).
+struct TableCost {
+  double nodes = 0;        // tabulated samples
+  double evaluations = 0;  // evaluations of the underlying profile / integrand
+  double bytes() const { return 16.0 * nodes; }  // value + cumulative flux per node
+  TableCost& operator+=(const TableCost& o) {
+    nodes += o.nodes;
+    evaluations += o.evaluations;
+    return *this;
+  }
+};
+
 // Radial profile sampled on r_i = start + i * step (i = 0..n), interpolated
 // with the 6-point (quintic) Lagrange rule (error O(step^6); stencil nodes
 // below r = 0 use the profile's even symmetry), zero outside [start, end()).

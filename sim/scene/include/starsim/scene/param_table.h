@@ -26,6 +26,13 @@ class ParamTable {
   std::optional<double> opt_double(const std::string& key) const;
   long long get_int(const std::string& key, long long def) const;
   std::optional<long long> opt_int(const std::string& key) const;
+  // Integer checked against [lo, hi] before any narrowing (TOML integers are
+  // 64-bit): "must be in lo..hi, got v".
+  long long get_int_in(const std::string& key, long long def, long long lo, long long hi) const;
+  std::optional<long long> opt_int_in(const std::string& key, long long lo, long long hi) const;
+  // Number checked against [lo, hi] (finite): "must be in [lo, hi] UNIT, got v".
+  double get_double_in(const std::string& key, double def, double lo, double hi, const std::string& unit = "") const;
+  std::optional<double> opt_double_in(const std::string& key, double lo, double hi, const std::string& unit = "") const;
   bool get_bool(const std::string& key, bool def) const;
   std::string get_string(const std::string& key, const std::string& def) const;
   std::optional<std::string> opt_string(const std::string& key) const;
@@ -50,13 +57,26 @@ class ParamTable {
   // Full dotted name of `key` in this table, e.g. "detector.read_noise_e".
   std::string qualified(const std::string& key) const;
   const std::string& file() const { return ctx_->file; }
+  // "FILE:LINE" of this table, or of `key` in it when present.
+  std::string where(const std::string& key = "") const;
 
-  // Reports the first key in the whole document that no one read.
+  // Reports the first key in the whole document that no one read. A whole
+  // top-level table nobody asked for is reported as a section the driver
+  // (set_driver) does not read.
   void check_unused() const;
+  // The command reading this document ("starsim microstep") and every section
+  // name any command reads, so that check_unused() can tell "not read by this
+  // command" from "unknown section".
+  void set_driver(std::string name, std::vector<std::string> all_sections) const {
+    ctx_->driver = std::move(name);
+    ctx_->sections = std::move(all_sections);
+  }
 
  private:
   struct Context {
     std::string file;
+    std::string driver = "this command";
+    std::vector<std::string> sections;
     std::set<const toml::node*> used;
     std::map<const toml::table*, std::set<std::string>> known;  // keys asked for, per table
   };

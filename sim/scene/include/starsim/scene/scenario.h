@@ -43,7 +43,8 @@ struct PsfSpec {
 };
 
 struct StarSpec {
-  int id = 0;
+  std::int64_t id = 0;  // 0 .. 2^53 (exact in JSON), unique in a scenario
+  std::string where;    // "FILE:LINE" of its [[star]] table, for messages
   // Position: pixel coordinates, or field angles projected through the camera.
   std::optional<double> x_px, y_px, field_x_deg, field_y_deg;
   // Brightness: visual magnitude through the photometry, or electrons directly
@@ -75,18 +76,37 @@ struct Scenario {
   RenderSettings render;
   OutputSettings output;
   std::vector<StarSpec> stars;
+
+  // The camera model on this scenario's frame: the frame size lives in one
+  // place, detector.sensor ([camera] width_px / height_px in the file).
+  optics::Camera camera_model() const { return optics::Camera(camera, detector.sensor.size()); }
 };
 
-// Parses and validates a scenario. InputError "FILE:LINE: key 'k': reason".
+// Every section any starsim command reads (for "section not read by" messages).
+const std::vector<std::string>& all_sections();
+
+// Bounds on physical quantities beyond which the input is refused as absurd
+// (README "Input limits"): electrons or electron rates per pixel or star, and
+// star positions in pixels.
+inline constexpr double kMaxElectrons = 1e15;
+inline constexpr double kMaxPositionPx = 1e7;
+inline constexpr double kMaxPsfWidthPx = 1000.0;
+
+// Parses and validates a scenario for `starsim render`: the shared sections
+// below plus [output] and [[star]], and checks that a frame fits in memory.
+// InputError "FILE:LINE: key 'k': reason".
 Scenario load_scenario(const std::string& path);
 Scenario parse_scenario(const std::string& text, const std::string& file_name,
                         const std::string& base_dir = ".");
-// Everything parse_scenario does except the final root.check_unused(), for
-// drivers that read further sections ([microstep], ...) from the same document
-// and then call root.check_unused() themselves.
+// The sections every experiment shares ([scene] exposure_s and seed,
+// [camera], [photometry], [psf], [detector], [render]), without the final
+// root.check_unused(), for drivers that read further sections ([microstep],
+// ...) from the same document and then call root.check_unused() themselves.
 class ParamTable;
 Scenario parse_scenario_tables(const ParamTable& root, const std::string& text, const std::string& file_name,
                                const std::string& base_dir = ".");
+// The text of a scenario file (a regular file of at most kMaxScenarioBytes).
+std::string read_scenario_text(const std::string& path);
 
 // The embedded default scenario (scenarios/default.toml, compiled in).
 Scenario default_scenario();

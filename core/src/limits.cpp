@@ -1,0 +1,170 @@
+#include "starsim/core/limits.h"
+
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "starsim/core/error.h"
+
+namespace starsim {
+namespace {
+
+// A number from a cgroup file ("max" = no limit).
+double cgroup_value(const std::string& file) {
+  std::ifstream in(file);
+  std::string s;
+  if (!(in >> s) || s == "max") return 0;
+  try {
+    const double v = std::stod(s);
+    return v > 0 && v < 1e18 ? v : 0;  // v1 reports ~2^63 for "unlimited"
+  } catch (...) {
+    return 0;
+  }
+}
+
+// This process's cgroup memory limit (v2 unified, else v1), 0 if none.
+double cgroup_limit() {
+  std::ifstream in("/proc/self/cgroup");
+  std::string line;
+  double best = 0;
+  auto take = [&](double v) {
+    if (v > 0) best = best > 0 ? std::min(best, v) : v;
+  };
+  while (std::getline(in, line)) {
+    // "0::/path" (v2) or "N:memory:/path" (v1)
+    const auto a = line.find(':'), b = line.find(':', a + 1);
+    if (a == std::string::npos || b == std::string::npos) continue;
+    const std::string ctrl = line.substr(a + 1, b - a - 1), path = line.substr(b + 1);
+    if (ctrl.empty()) {
+      // This cgroup and its ancestors: a parent's limit applies too.
+      for (std::string p = path;;) {
+        for (const char* root : {"/sys/fs/cgroup", "/sys/fs/cgroup/unified"})
+          take(cgroup_value(root + (p == "/" ? std::string() : p) + "/memory.max"));
+        if (p.empty() || p == "/") break;
+        const auto k = p.rfind('/');
+        p = k == 0 || k == std::string::npos ? "/" : p.substr(0, k);
+      }
+    } else if (ctrl.find("memory") != std::string::npos) {
+      take(cgroup_value("/sys/fs/cgroup/memory" + path + "/memory.limit_in_bytes"));
+      take(cgroup_value("/sys/fs/cgroup/memory/memory.limit_in_bytes"));
+    }
+  }
+  return best;
+}
+
+struct Limit {
+  double bytes = 0;
+  const char* name = "physical memory";
+};
+
+Limit memory_limit() {
+  Limit l;
+  const double phys = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
+  if (phys > 0) l = {phys, "physical memory"};
+  auto take = [&](double v, const char* name) {
+    if (v > 0 && (l.bytes == 0 || v < l.bytes)) l = {v, name};
+  };
+  for (const auto& [res, name] : {std::pair{RLIMIT_AS, "address-space limit (ulimit -v)"},
+                                  std::pair{RLIMIT_DATA, "data-segment limit (ulimit -d)"}}) {
+    rlimit r{};
+    if (getrlimit(res, &r) == 0 && r.rlim_cur != RLIM_INFINITY) take(double(r.rlim_cur), name);
+  }
+  take(cgroup_limit(), "cgroup memory limit");
+  return l;
+}
+
+std::string gb(double bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, bytes < 1e8 ? "%.3g" : "%.1f", bytes / 1e9);
+  return buf;
+}
+
+[[noreturn]] void fail(const std::filesystem::path& p, std::string_view what, const std::string& reason) {
+  throw InputError(p.string() + ": cannot read " + std::string(what) + ": " + reason);
+}
+
+const char* kind_of(mode_t m) {
+  if (S_ISDIR(m)) return "it is a folder, not a file";
+  if (S_ISFIFO(m)) return "it is a FIFO (named pipe), not a regular file";
+  if (S_ISCHR(m) || S_ISBLK(m)) return "it is a device, not a regular file";
+  if (S_ISSOCK(m)) return "it is a socket, not a regular file";
+  return "it is not a regular file";
+}
+
+}  // namespace
+
+double memory_limit_bytes() { return memory_limit().bytes; }
+
+std::string memory_excess(double bytes, const std::string& what, double fraction) {
+  const Limit l = memory_limit();
+  if (l.bytes > 0 && !(bytes <= fraction * l.bytes)) {
+    std::ostringstream os;
+    os << what << " needs about " << gb(bytes) << " GB, more than ";
+    if (fraction != 1.0) os << int(std::lround(fraction * 100)) << "% of ";
+    os << "the " << gb(l.bytes) << " GB this process may use (" << l.name << ")";
+    return os.str();
+  }
+  return {};
+}
+
+void check_memory(double bytes, const std::string& where, const std::string& what, double fraction) {
+  if (const std::string m = memory_excess(bytes, what, fraction); !m.empty()) throw InputError(where + ": " + m);
+}
+
+void require_regular_file(const std::filesystem::path& path, std::string_view what) {
+  struct stat st{};
+  if (::stat(path.c_str(), &st) != 0)
+    fail(path, what, errno == ENOENT ? "file does not exist" : std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) fail(path, what, kind_of(st.st_mode));
+}
+
+std::string read_text_file(const std::filesystem::path& path, std::size_t max_bytes, std::string_view what) {
+  require_regular_file(path, what);
+  // O_NONBLOCK: if the path was swapped for a FIFO after stat(), open() does not wait.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) fail(path, what, std::strerror(errno));
+  struct stat st{};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    fail(path, what, "it is not a regular file");
+  }
+  auto too_large = [&] {
+    ::close(fd);
+    fail(path, what,
+         "larger than the " + std::to_string(max_bytes >> 20) + " MiB this kind of input may have");
+  };
+  if (std::uint64_t(st.st_size) > max_bytes) too_large();
+  std::string out;
+  out.resize(std::size_t(st.st_size));
+  std::size_t n = 0;
+  while (true) {  // read to the end (the size may change; never beyond the cap)
+    if (n == out.size()) {
+      if (out.size() > max_bytes) too_large();
+      out.resize(std::min<std::size_t>(std::max<std::size_t>(2 * out.size(), 4096), max_bytes + 1));
+    }
+    const ssize_t r = ::read(fd, out.data() + n, out.size() - n);
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      const std::string reason = std::strerror(errno);
+      ::close(fd);
+      fail(path, what, reason);
+    }
+    if (r == 0) break;
+    n += std::size_t(r);
+  }
+  ::close(fd);
+  if (n > max_bytes) too_large();
+  out.resize(n);
+  return out;
+}
+
+}  // namespace starsim

@@ -6,6 +6,7 @@
 #include "starsim/analysis/compensation_integrated.h"
 #include "starsim/analysis/compensation_series.h"
 #include "starsim/core/error.h"
+#include "starsim/core/limits.h"
 
 #include <cmath>
 #include <fstream>
@@ -258,10 +259,9 @@ void save_json_file(const std::string& path, const json& j) {
 }
 
 json load_json_file(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw InputError(path + ": cannot open");
+  const std::string text = read_text_file(path, kMaxJsonBytes, "model JSON");
   try {
-    return json::parse(f);
+    return json::parse(text);
   } catch (const json::parse_error& e) {
     throw InputError(path + ": not valid JSON (" + std::string(e.what()) + ")");
   }

@@ -1,18 +1,32 @@
 // starsim command line: a thin layer over the drivers in sim/render and
-// sim/experiments. Exit codes: 0 success, 2 bad input (one-line message on
-// stderr, nothing written), 1 internal error.
+// sim/experiments.
+//
+// Exit codes: 0 success; 2 bad input or command line (one line
+// "starsim: error: ..." on stderr, nothing written); 1 an output could not
+// be written (disk full, file-size limit, permissions) or an internal error;
+// 128 + N when stopped by signal N (SIGINT 130, SIGTERM 143, SIGHUP 129),
+// after the run's partial output has been removed.
+// stderr: warnings ("starsim: warning: ..."), progress with rate and ETA when
+// it is a terminal, timings with -v; -q keeps only errors and warnings.
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
+#include <unistd.h>
 
+#include <chrono>
+#include <csignal>
+#include <cstdio>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 
 #include "starsim/core/error.h"
 #include "starsim/experiments/compensate.h"
 #include "starsim/experiments/microstep_report.h"
 #include "starsim/experiments/microstep_scenario.h"
+#include "starsim/io/output_dir.h"
 #include "starsim/render/render_job.h"
 #include "starsim/scene/scenario.h"
 
@@ -22,53 +36,172 @@
 
 namespace {
 
+// SIGINT/SIGTERM/SIGHUP are blocked in every thread and taken by one thread
+// with sigwait(): it removes the staging folders of the running outputs,
+// prints one line and exits 128 + N. (No work in a signal handler.)
+void start_signal_thread() {
+  static sigset_t set;
+  sigemptyset(&set);
+  for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&set, s);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);  // before TBB starts its workers: they inherit it
+  std::thread([] {
+    int sig = 0;
+    if (sigwait(&set, &sig) != 0) return;
+    starsim::io::abandon_all_outputs();
+    const char* name = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "SIGHUP";
+    std::fprintf(stderr, "\nstarsim: interrupted by %s: the run's partial output was removed\n", name);
+    std::_Exit(128 + sig);
+  }).detach();
+  // A file-size limit (ulimit -f) must make write() fail with EFBIG, which the
+  // writers report, instead of killing the process with a half-written file.
+  std::signal(SIGXFSZ, SIG_IGN);
+}
+
+// Progress on stderr when it is a terminal: "frames 12/200 (6%) 3.1/s ETA 1:02".
+class Console {
+ public:
+  Console(bool quiet, bool verbose) : quiet_(quiet), verbose_(verbose), tty_(::isatty(2) == 1) {}
+
+  starsim::Monitor monitor(const std::string& command) {
+    starsim::Monitor m;
+    m.on_warning = [this](const std::string& line) { print("starsim: warning: " + line); };
+    if (verbose_) m.on_note = [this, command](const std::string& line) { print("starsim " + command + ": " + line); };
+    if (tty_ && !quiet_)
+      m.on_progress = [this, command](std::string_view stage, std::uint64_t done, std::uint64_t total) {
+        progress(command, stage, done, total);
+      };
+    return m;
+  }
+
+  void print(const std::string& line) {
+    std::lock_guard<std::mutex> g(mutex_);
+    clear_line();
+    std::cerr << line << "\n";
+  }
+  void finish() {
+    std::lock_guard<std::mutex> g(mutex_);
+    clear_line();
+  }
+  bool quiet() const { return quiet_; }
+
+ private:
+  void clear_line() {
+    if (shown_) std::cerr << "\r\033[K" << std::flush;
+    shown_ = false;
+  }
+  void progress(const std::string& command, std::string_view stage, std::uint64_t done, std::uint64_t total) {
+    using clock = std::chrono::steady_clock;
+    std::lock_guard<std::mutex> g(mutex_);
+    const auto now = clock::now();
+    if (done == 0 || stage != stage_) {
+      stage_ = stage;
+      start_ = now;
+    }
+    if (done != total && now - last_ < std::chrono::milliseconds(200)) return;
+    last_ = now;
+    const double t = std::chrono::duration<double>(now - start_).count();
+    char buf[160];
+    int n = std::snprintf(buf, sizeof buf, "starsim %s: %s %llu/%llu (%.0f%%)", command.c_str(),
+                          std::string(stage).c_str(), (unsigned long long)done, (unsigned long long)total,
+                          total ? 100.0 * double(done) / double(total) : 100.0);
+    if (done > 0 && t > 0.2 && n > 0 && n < int(sizeof buf)) {
+      const double rate = double(done) / t, eta = double(total - done) / rate;
+      std::snprintf(buf + n, sizeof buf - std::size_t(n), ", %.3g/s, ETA %d:%02d", rate, int(eta) / 60,
+                    int(eta) % 60);
+    }
+    std::cerr << "\r\033[K" << buf << std::flush;
+    shown_ = true;
+  }
+
+  bool quiet_, verbose_, tty_;
+  std::mutex mutex_;
+  bool shown_ = false;
+  std::string stage_;
+  std::chrono::steady_clock::time_point start_{}, last_{};
+};
+
 std::vector<std::string> split_formats(const std::string& s) {
   std::vector<std::string> out;
   std::size_t b = 0;
-  while (b <= s.size()) {
+  while (true) {
     const std::size_t e = s.find(',', b);
-    const std::string f = s.substr(b, e == std::string::npos ? std::string::npos : e - b);
-    if (!f.empty()) out.push_back(f);
+    out.push_back(s.substr(b, e == std::string::npos ? std::string::npos : e - b));
     if (e == std::string::npos) break;
     b = e + 1;
   }
+  for (const auto& f : out)
+    if (f.empty()) throw starsim::InputError("--format: '" + s + "' has an empty entry; give e.g. --format exr,fits");
   return out;
 }
 
-starsim::scene::Scenario load(const std::string& path) {
-  return path.empty() ? starsim::scene::default_scenario() : starsim::scene::load_scenario(path);
+// --seed: a decimal integer in 0 .. 2^63 - 1 (the range of scene.seed).
+std::uint64_t parse_seed(const std::string& s) {
+  std::size_t used = 0;
+  unsigned long long v = 0;
+  bool ok = !s.empty() && s.find_first_not_of("0123456789") == std::string::npos && s.size() <= 19;
+  if (ok) {
+    try {
+      v = std::stoull(s, &used);
+    } catch (...) {
+      ok = false;
+    }
+  }
+  if (!ok || used != s.size() || v > 9223372036854775807ULL)
+    throw starsim::InputError("--seed: '" + s + "' is not an integer in 0..9223372036854775807");
+  return v;
+}
+
+// One line: CLI11's messages can span lines.
+std::string one_line(std::string s) {
+  for (auto& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  start_signal_thread();
+
   CLI::App app{"starsim: physics-based star image simulator for star-sensor engineering"};
   app.set_version_flag("--version", std::string("starsim ") + STARSIM_VERSION);
   app.require_subcommand(1);
 
   int threads = 0;
-  app.add_option("--threads", threads, "worker threads (0 = all cores); results do not depend on it")
-      ->check(CLI::Range(0, 1024));
+  bool quiet = false, verbose = false;
+  auto common = [&](CLI::App* a) {
+    a->add_option("--threads", threads, "worker threads (0 = all cores); results do not depend on it")
+        ->check(CLI::Range(0, 1024));
+    a->add_flag("-q,--quiet", quiet, "only errors and warnings on stderr, nothing on stdout");
+    a->add_flag("-v,--verbose", verbose, "timings on stderr");
+  };
+  common(&app);
 
   // render
   auto* render = app.add_subcommand("render", "render synthetic frames from a scenario");
-  std::string scenario_path, out_dir, formats;
+  std::string scenario_path, out_dir;
+  std::optional<std::string> formats, seed_text;
   std::optional<int> frames;
-  std::optional<std::uint64_t> seed;
+  bool force = false, print_default = false;
   render->add_option("scenario", scenario_path, "scenario TOML file (default: the embedded default scenario)");
-  render->add_option("--out", out_dir, "output folder")->required();
+  render->add_option("--out", out_dir, "output folder (replaced as a whole by the new run)");
   render->add_option("--frames", frames, "number of frames (overrides scene.frames)")->check(CLI::Range(1, 1000000));
-  render->add_option("--seed", seed, "random seed (overrides scene.seed)");
+  render->add_option("--seed", seed_text, "random seed 0..2^63-1 (overrides scene.seed)");
   render->add_option("--format", formats, "comma-separated subset of exr,png,fits (default: all three)");
-  render->add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
+  render->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
+  render->add_flag("--print-default", print_default, "print the embedded default scenario and exit");
+  common(render);
 
   // microstep
   auto* micro = app.add_subcommand("microstep", "run turntable micro-step experiments and their report");
   std::string micro_scenario, micro_out;
   micro->add_option("scenario", micro_scenario,
                     "scenario TOML with a [microstep] section (default: the embedded seed reproduction)");
-  micro->add_option("--out", micro_out, "output folder")->required();
-  micro->add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
+  micro->add_option("--out", micro_out, "output folder (replaced as a whole by the new run)");
+  micro->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
+  micro->add_flag("--print-default", print_default, "print the embedded paper scenario and exit");
+  common(micro);
 
   // compensate
   auto* comp = app.add_subcommand("compensate", "apply a fitted compensation model to a centroid table");
@@ -76,40 +209,84 @@ int main(int argc, char** argv) {
   comp->add_option("model", model_path, "model JSON written by `starsim microstep`")->required();
   comp->add_option("centroids", centroids_path, "CSV with x and y columns (0-based pixels)")->required();
   comp->add_option("--out", comp_out, "output CSV (default: standard output)");
+  common(comp);
 
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
+    std::cerr << "starsim: error: " << one_line(e.what()) << " (starsim --help)\n";
+    return 2;
   }
 
+  Console console(quiet, verbose);
+  auto out = [&](const std::string& text) {
+    if (!quiet) std::cout << text << std::flush;
+  };
   std::unique_ptr<tbb::global_control> limit;
   if (threads > 0)
     limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                   std::size_t(threads));
   try {
     if (*render) {
+      if (print_default) {
+        std::cout << starsim::scene::default_scenario_text();
+        return 0;
+      }
+      if (out_dir.empty()) throw starsim::InputError("render: --out FOLDER is required");
       starsim::render::RenderOptions opt;
       opt.out_dir = out_dir;
       opt.frames = frames;
-      opt.seed = seed;
-      if (!formats.empty()) opt.formats = split_formats(formats);
-      auto scn = load(scenario_path);
-      const auto summary = starsim::render::run_render(scn, opt);
-      std::cout << summary;
+      if (seed_text) opt.seed = parse_seed(*seed_text);
+      if (formats) opt.formats = split_formats(*formats);
+      opt.force = force;
+      opt.monitor = console.monitor("render");
+      const auto scn = scenario_path.empty() ? starsim::scene::default_scenario()
+                                             : starsim::scene::load_scenario(scenario_path);
+      const std::string summary = starsim::render::run_render(scn, opt);
+      console.finish();
+      out(summary);
     }
     if (*micro) {
+      if (print_default) {
+        std::cout << starsim::experiments::default_microstep_scenario_text();
+        return 0;
+      }
+      if (micro_out.empty()) throw starsim::InputError("microstep: --out FOLDER is required");
       const auto scn = micro_scenario.empty() ? starsim::experiments::default_microstep_scenario()
                                               : starsim::experiments::load_microstep_scenario(micro_scenario);
-      std::cout << starsim::experiments::run_microstep(scn, micro_out);
+      starsim::experiments::MicrostepOptions opt;
+      opt.force = force;
+      opt.monitor = console.monitor("microstep");
+      const std::string report = starsim::experiments::run_microstep(scn, micro_out, opt);
+      console.finish();
+      out(report);
     }
-    if (*comp) std::cout << starsim::experiments::run_compensate(model_path, centroids_path, comp_out);
+    if (*comp) {
+      const std::string text = starsim::experiments::run_compensate(model_path, centroids_path, comp_out);
+      if (comp_out.empty()) std::cout << text;  // the table itself: printed even with -q
+      else out(text);
+    }
   } catch (const starsim::InputError& e) {
-    std::cerr << "starsim: error: " << e.what() << "\n";
+    console.finish();
+    std::cerr << "starsim: error: " << one_line(e.what()) << "\n";
     return 2;
+  } catch (const starsim::OutputError& e) {
+    console.finish();
+    std::cerr << "starsim: error: " << one_line(e.what()) << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    console.finish();
+    std::cerr << "starsim: error: out of memory\n";
+    return 1;
   } catch (const std::exception& e) {
-    std::cerr << "starsim: internal error: " << e.what() << "\n";
+    console.finish();
+    std::cerr << "starsim: internal error: " << one_line(e.what()) << "\n";
     return 1;
   }
   return 0;

@@ -239,7 +239,7 @@ TEST_CASE("bad micro-step input gives clear one-line errors", "[microstep][error
   CHECK(one_line(m));
   CHECK(m.find("bad.toml:") == 0);
   CHECK(m.find("microstep.positions") != std::string::npos);
-  CHECK(m.find("at least 3 positions") != std::string::npos);
+  CHECK(m.find("must be in 3..100000, got 2") != std::string::npos);
 
   m = error_of(parse(small_scenario("step_arcsec = 0.0\n")));
   CHECK(one_line(m));

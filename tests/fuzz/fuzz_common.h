@@ -29,6 +29,19 @@ inline const std::string& empty_base_dir() {
   return dir;
 }
 
+// STARSIM_FUZZ_VERBOSE=1: print why each input was rejected (or "accepted"),
+// to triage seeds: STARSIM_FUZZ_VERBOSE=1 ./fuzz_scenario -runs=0 corpus/fuzz_scenario
+inline bool verbose() {
+  static const bool v = [] {
+    const char* e = std::getenv("STARSIM_FUZZ_VERBOSE");
+    return e && *e && *e != '0';
+  }();
+  return v;
+}
+inline void note(const char* what) {
+  if (verbose()) std::fprintf(stderr, "starsim-fuzz: %s\n", what);
+}
+
 // A property the library promises does not hold: report and abort, so
 // libFuzzer records the input as a crash.
 [[noreturn]] inline void property_failed(const char* what, const std::string& detail) {

@@ -7,10 +7,13 @@
 // or hang is a finding.
 //
 // Round trip: writing the table back with io::csv_field (header, then rows)
-// and parsing that must give the same columns and cells. One deliberate
-// exception in the writer below: a row whose only field is empty is written
-// as "" (csv_field("") is the empty string, and a blank line is skipped by
-// the reader).
+// and parsing that must give the same columns and cells. Two known gaps of
+// csv_field are worked around in write_row() below (tests/fuzz/README.md,
+// "Known findings"), so that fuzzing goes on past them:
+//  - a row whose only field is empty: csv_field("") is "", the line is blank
+//    and the reader skips it; written here as "".
+//  - a first header field starting with a UTF-8 BOM: csv_field leaves it
+//    unquoted, the reader strips it as the file's BOM; quoted here.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -23,12 +26,14 @@
 
 namespace {
 
-std::string write_row(const std::vector<std::string>& fields) {
+std::string write_row(const std::vector<std::string>& fields, bool first_line) {
   if (fields.size() == 1 && fields[0].empty()) return "\"\"\n";
   std::string out;
   for (std::size_t i = 0; i < fields.size(); ++i) {
     if (i) out += ',';
-    out += starsim::io::csv_field(fields[i]);
+    const std::string f = starsim::io::csv_field(fields[i]);
+    if (first_line && i == 0 && f.rfind("\xEF\xBB\xBF", 0) == 0) out += '"' + f + '"';  // no quote inside: unquoted
+    else out += f;
   }
   return out + '\n';
 }
@@ -41,9 +46,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   CsvTable t;
   try {
     t = CsvTable::parse(text, "fuzz.csv");
-  } catch (const starsim::InputError&) {
+  } catch (const starsim::InputError& e) {
+    starsim_fuzz::note(e.what());
     return 0;
   }
+  starsim_fuzz::note("accepted");
   const std::size_t cols = t.columns().size();
   for (std::size_t r = 0; r < t.rows(); ++r) {
     (void)t.line(r);
@@ -67,9 +74,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
     }
   }
-  for (const auto& name : t.columns()) {
-    if (!t.has_column(name) || t.columns()[t.column(name)] != name)
-      starsim_fuzz::property_failed("column(name) does not find a header column", name);
+  // Lookups by name (linear in the columns: the first 64 only, so that the
+  // target itself stays linear in the input).
+  for (std::size_t c = 0; c < cols && c < 64; ++c) {
+    const std::string& name = t.columns()[c];
+    if (!t.has_column(name) || t.column(name) != c)
+      starsim_fuzz::property_failed("column(name) does not find its header column", name);
     try {
       (void)t.numbers(name);
     } catch (const starsim::InputError&) {
@@ -81,11 +91,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
 
   // Round trip through csv_field.
-  std::string again = write_row(t.columns());
+  std::string again = write_row(t.columns(), true);
   for (std::size_t r = 0; r < t.rows(); ++r) {
     std::vector<std::string> row;
     for (std::size_t c = 0; c < cols; ++c) row.push_back(t.text(r, c));
-    again += write_row(row);
+    again += write_row(row, false);
   }
   CsvTable u;
   try {

@@ -71,13 +71,14 @@ void fuzz_model(const json& j) {
   an::LoadedModel m;
   try {
     m = an::model_from_json(j);
-  } catch (const starsim::ParamError&) {
-    return;
-  } catch (const starsim::InputError&) {
-    return;
-  } catch (const json::exception&) {
-    return;
+  } catch (const starsim::ParamError& e) {
+    return starsim_fuzz::note(e.what());
+  } catch (const starsim::InputError& e) {
+    return starsim_fuzz::note(e.what());
+  } catch (const json::exception& e) {
+    return starsim_fuzz::note(e.what());
   }
+  starsim_fuzz::note("model accepted");
   if (!m.model) starsim_fuzz::property_failed("model_from_json returned no model", j.dump());
   exercise(*m.model);
   const std::string dump = an::to_json(*m.model, m.provenance).dump();
@@ -104,13 +105,14 @@ void fuzz_set(const json& j) {
   an::LoadedSet s;
   try {
     s = an::correction_set_from_json(j);
-  } catch (const starsim::ParamError&) {
-    return;
-  } catch (const starsim::InputError&) {
-    return;
-  } catch (const json::exception&) {
-    return;
+  } catch (const starsim::ParamError& e) {
+    return starsim_fuzz::note(e.what());
+  } catch (const starsim::InputError& e) {
+    return starsim_fuzz::note(e.what());
+  } catch (const json::exception& e) {
+    return starsim_fuzz::note(e.what());
   }
+  starsim_fuzz::note("set accepted");
   s.set.validate();  // must not throw: the reader validated it
   if (s.set.x) exercise(*s.set.x);
   if (s.set.y) exercise(*s.set.y);
@@ -131,7 +133,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   json j;
   try {
     j = json::parse(data, data + size);
-  } catch (const json::exception&) {
+  } catch (const json::exception& e) {
+    starsim_fuzz::note(e.what());
     return 0;
   }
   // Each file goes down one path (a model file through model_from_json, all

@@ -21,9 +21,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   starsim::experiments::MicrostepScenario s;
   try {
     s = starsim::experiments::parse_microstep_scenario(text, "fuzz.toml", starsim_fuzz::empty_base_dir());
-  } catch (const starsim::InputError&) {
+  } catch (const starsim::InputError& e) {
+    starsim_fuzz::note(e.what());
     return 0;
   }
+  starsim_fuzz::note("accepted");
   if (s.runs.empty()) starsim_fuzz::property_failed("accepted a micro-step scenario without runs", text);
   std::set<std::string> names;
   for (const auto& r : s.runs) {

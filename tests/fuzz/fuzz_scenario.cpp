@@ -50,9 +50,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   starsim::scene::Scenario s;
   try {
     s = starsim::scene::parse_scenario(text, "fuzz.toml", starsim_fuzz::empty_base_dir());
-  } catch (const starsim::InputError&) {
+  } catch (const starsim::InputError& e) {
+    starsim_fuzz::note(e.what());
     return 0;
   }
+  starsim_fuzz::note("accepted");
   if (!parse_only) use(s);
   return 0;
 }

@@ -1,4 +1,5 @@
 #pragma once
+#include <sstream>
 // Shared helpers for the io tests.
 #include <bit>
 #include <catch2/catch.hpp>
@@ -33,6 +34,14 @@ std::string input_error(F&& f) {
   }
   FAIL("expected starsim::InputError");
   return {};
+}
+
+// The whole content of a file.
+inline std::string read_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 // True if both images have the same size, origin and bit patterns.

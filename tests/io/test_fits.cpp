@@ -164,16 +164,19 @@ TEST_CASE("FITS header carries the standard keywords with their values and the p
   CHECK(f.meta.extras.at("psf_model") == "Gaussian");
 }
 
-TEST_CASE("FITS writer without a date stamps the current UTC date") {
+TEST_CASE("FITS writer without a date writes no clock time, or SOURCE_DATE_EPOCH when it is set") {
   const auto dir = iotest::fresh_dir("fits_date");
   FrameMeta m = meta_for(8);
   m.date_utc.clear();
-  write_fits(dir / "f.fits", iotest::dn_pattern(3, 3, 255), m);
-  const std::string d = read_fits(dir / "f.fits").meta.date_utc;
-  REQUIRE(d.size() == 19);
-  CHECK(d[4] == '-');
-  CHECK(d[10] == 'T');
-  CHECK(d.substr(0, 2) == "20");
+  ::unsetenv("SOURCE_DATE_EPOCH");
+  write_fits(dir / "a.fits", iotest::dn_pattern(3, 3, 255), m);
+  CHECK(read_fits(dir / "a.fits").meta.date_utc.empty());
+  write_fits(dir / "b.fits", iotest::dn_pattern(3, 3, 255), m);
+  CHECK(iotest::read_bytes(dir / "a.fits") == iotest::read_bytes(dir / "b.fits"));
+  ::setenv("SOURCE_DATE_EPOCH", "1500249600", 1);  // 2017-07-17T00:00:00Z
+  write_fits(dir / "c.fits", iotest::dn_pattern(3, 3, 255), m);
+  ::unsetenv("SOURCE_DATE_EPOCH");
+  CHECK(read_fits(dir / "c.fits").meta.date_utc == "2017-07-17T00:00:00");
 }
 
 TEST_CASE("starsim writes image row 0 as the first FITS row: FITS pixel (x+1, y+1) = image(x, y)") {

@@ -1,4 +1,7 @@
 // Atomic writes and the OutputDir transaction.
+#include <sys/resource.h>
+
+#include <csignal>
 #include <stdexcept>
 
 #include "io_test_util.h"
@@ -86,39 +89,147 @@ TEST_CASE("OutputDir removes a target folder it created when the run throws befo
   CHECK_FALSE(fs::exists(dir));
 }
 
-TEST_CASE("OutputDir commit puts every file in place (sub-folders too), replaces old files, leaves no staging") {
-  const auto dir = iotest::fresh_dir("outdir_commit");
-  write_text_atomic(dir / "truth.csv", "old");
-  write_text_atomic(dir / "keep.txt", "unrelated");
+// Entries of the folder holding `target` that belong to it (the target and its hidden siblings).
+std::vector<std::string> siblings(const fs::path& target) {
+  std::vector<std::string> out;
+  const std::string name = target.filename().string();
+  for (const auto& e : fs::directory_iterator(target.parent_path())) {
+    const std::string n = e.path().filename().string();
+    if (n == name || n.rfind("." + name + ".", 0) == 0) out.push_back(n);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST_CASE("OutputDir commit replaces the previous run as a whole: no old file survives, no staging or lock remains") {
+  const auto dir = iotest::fresh_dir("outdir_commit") / "run";
   {
-    OutputDir out(dir);
-    write_text_atomic(out.path("truth.csv"), "new");
+    OutputDir out(dir, {false, "test"});
+    write_text_atomic(out.path("truth.csv"), "old");
     write_text_atomic(out.path("frames/f_0.txt"), "0");
     write_text_atomic(out.path("frames/f_1.txt"), "1");
-    // Before commit: only the old files and the hidden staging folder.
-    CHECK(std::distance(fs::directory_iterator(dir), fs::directory_iterator()) == 3);
+    CHECK_FALSE(fs::exists(dir));  // nothing in place before commit
     out.commit();
     CHECK(out.committed());
   }
-  CHECK(tree(dir) == std::vector<std::string>{"frames", "frames/f_0.txt", "frames/f_1.txt", "keep.txt", "truth.csv"});
+  CHECK(tree(dir) == std::vector<std::string>{"frames", "frames/f_0.txt", "frames/f_1.txt", kRunManifest, "truth.csv"});
+  CHECK(is_starsim_run(dir));
+  {
+    OutputDir out(dir, {false, "test"});
+    write_text_atomic(out.path("truth.csv"), "new");
+    write_text_atomic(out.path("frames/f_0.txt"), "0 new");
+    // Before commit the old run is untouched.
+    CHECK(slurp(dir / "truth.csv") == "old");
+    out.commit();
+  }
+  // f_1 of the old run is gone: a run is never mixed with the previous one.
+  CHECK(tree(dir) == std::vector<std::string>{"frames", "frames/f_0.txt", kRunManifest, "truth.csv"});
   CHECK(slurp(dir / "truth.csv") == "new");
-  CHECK(slurp(dir / "keep.txt") == "unrelated");
+  CHECK(siblings(dir) == std::vector<std::string>{"run"});
+  const std::string manifest = slurp(dir / kRunManifest);
+  CHECK_THAT(manifest, Contains("\"command\": \"test\"") && Contains("\"path\": \"frames/f_0.txt\"") &&
+                           Contains("\"bytes\": 5"));
 }
 
-TEST_CASE("OutputDir commit that fails midway undoes its moves and restores replaced files") {
-  const auto dir = iotest::fresh_dir("outdir_rollback");
-  write_text_atomic(dir / "a.txt", "old a");
-  fs::create_directories(dir / "b.txt" / "inner");  // a folder where a file must go: the move fails
+TEST_CASE("OutputDir refuses a non-empty folder that is not a starsim run unless forced") {
+  const auto dir = iotest::fresh_dir("outdir_foreign");
+  write_text_atomic(dir / "thesis.tex", "precious");
+  CHECK_THAT(input_error([&] { OutputDir out(dir); }),
+             Contains("outdir_foreign") && Contains("not a starsim output folder") && Contains("--force"));
+  CHECK(slurp(dir / "thesis.tex") == "precious");
+  CHECK(siblings(dir) == std::vector<std::string>{"outdir_foreign"});
+  {
+    OutputDir out(dir, {true, "test"});
+    write_text_atomic(out.path("a.txt"), "a");
+    out.commit();
+  }
+  CHECK(tree(dir) == std::vector<std::string>{"a.txt", kRunManifest});
+  // An empty folder is fine without force.
+  const auto empty = iotest::fresh_dir("outdir_empty");
+  OutputDir out(empty);
+  out.commit();
+  CHECK(is_starsim_run(empty));
+}
+
+TEST_CASE("A second OutputDir on a folder in use is an InputError; the lock goes with the first") {
+  const auto dir = iotest::fresh_dir("outdir_lock") / "run";
+  {
+    OutputDir first(dir);
+    CHECK_THAT(input_error([&] { OutputDir second(dir); }), Contains("run") && Contains("in use"));
+    CHECK(fs::exists(first.staging()));  // the refused second run removed nothing of the first
+  }
+  OutputDir third(dir);
+  third.commit();
+  CHECK(siblings(dir) == std::vector<std::string>{"run"});
+}
+
+TEST_CASE("Staging folders left by a killed run are removed by the next run into the same folder") {
+  const auto dir = iotest::fresh_dir("outdir_stale") / "run";
+  fs::create_directories(dir.parent_path() / ".run.starsim-staging-dead01" / "frames");
+  write_text_atomic(dir.parent_path() / ".run.starsim-staging-dead01" / "frames" / "f.txt", "half");
+  write_text_atomic(dir.parent_path() / ".run.starsim-lock", "");  // a SIGKILLed run leaves its (unlocked) lock file
+  write_text_atomic(dir.parent_path() / ".other.starsim-staging-live01", "not ours");
   {
     OutputDir out(dir);
-    write_text_atomic(out.path("a.txt"), "new a");
-    write_text_atomic(out.path("b.txt"), "new b");
-    write_text_atomic(out.path("c/d.txt"), "new d");
-    CHECK_THAT(input_error([&] { out.commit(); }), Contains("b.txt") && Contains("folder"));
-    CHECK_FALSE(out.committed());
+    out.commit();
   }
-  CHECK(tree(dir) == std::vector<std::string>{"a.txt", "b.txt", "b.txt/inner"});
-  CHECK(slurp(dir / "a.txt") == "old a");
+  CHECK(siblings(dir) == std::vector<std::string>{"run"});
+  CHECK(fs::exists(dir.parent_path() / ".other.starsim-staging-live01"));
+}
+
+TEST_CASE("Replacing a run never follows a symbolic link out of the folder") {
+  const auto base = iotest::fresh_dir("outdir_symlink");
+  const auto victim = base / "victim";
+  fs::create_directories(victim);
+  write_text_atomic(victim / "data.txt", "keep me");
+  const auto dir = base / "run";
+  {
+    OutputDir out(dir);
+    write_text_atomic(out.path("a.txt"), "a");
+    out.commit();
+  }
+  fs::create_directory_symlink(victim, dir / "frames");  // planted inside the run folder
+  fs::create_symlink(victim / "data.txt", dir / "truth.csv");
+  {
+    OutputDir out(dir);
+    write_text_atomic(out.path("truth.csv"), "new truth");
+    write_text_atomic(out.path("frames/f.txt"), "new frame");
+    out.commit();
+  }
+  CHECK(slurp(victim / "data.txt") == "keep me");
+  CHECK(tree(victim) == std::vector<std::string>{"data.txt"});
+  CHECK_FALSE(fs::is_symlink(dir / "truth.csv"));
+  // The output folder itself may not be a symbolic link.
+  fs::create_directory_symlink(victim, base / "link");
+  CHECK_THAT(input_error([&] { OutputDir out(base / "link"); }), Contains("symbolic link"));
+}
+
+TEST_CASE("A write that hits the file-size limit is an OutputError naming the file, and leaves nothing") {
+  const auto dir = iotest::fresh_dir("outdir_fsize");
+  rlimit old{};
+  REQUIRE(getrlimit(RLIMIT_FSIZE, &old) == 0);
+  const auto prev = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit small = old;
+  small.rlim_cur = 4096;
+  REQUIRE(setrlimit(RLIMIT_FSIZE, &small) == 0);
+  std::string text, fits_msg, png_msg;
+  try {
+    write_text_atomic(dir / "big.txt", std::string(10000, 'x'));
+  } catch (const OutputError& e) {
+    text = e.what();
+  }
+  FrameMeta m;
+  m.adc_bits = 16;
+  try {
+    write_fits(dir / "big.fits", iotest::dn_pattern(64, 64, 60000), m);
+  } catch (const OutputError& e) {
+    fits_msg = e.what();
+  }
+  setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, prev);
+  CHECK_THAT(text, Contains("big.txt") && Contains("File too large"));
+  CHECK_THAT(fits_msg, Contains("big.fits") && Contains("File too large"));
+  CHECK(fs::is_empty(dir));
 }
 
 TEST_CASE("OutputDir on an unusable folder is an InputError naming it") {
@@ -126,7 +237,7 @@ TEST_CASE("OutputDir on an unusable folder is an InputError naming it") {
   write_text_atomic(dir / "plain_file", "x");
   CHECK_THAT(input_error([&] { OutputDir out(dir / "plain_file"); }), Contains("plain_file") && Contains("not a folder"));
   CHECK_THAT(input_error([&] { OutputDir out(dir / "plain_file" / "sub"); }),
-             Contains("plain_file/sub") && Contains("cannot create output folder"));
+             Contains("plain_file") && Contains("not a folder"));
 }
 
 TEST_CASE("OutputDir::path refuses paths that leave the folder") {

@@ -269,7 +269,15 @@ std::vector<ImageF> render_position(const MicrostepScenario& s, const RunSpec& r
   return out;
 }
 
-MeasuredRun simulate_run(const MicrostepScenario& s, const RunSpec& run) {
+double run_flux_kept(const MicrostepScenario& s, const RunSpec& run) {
+  const std::vector<TurntablePosition> traj = trajectory(s, run);
+  const RunRenderer r(s, run, traj);
+  const optics::PixelPosition p = r.cam.project(traj.front().actual_x_deg, traj.front().actual_y_deg);
+  const double radius = render::window_radius_px(*r.star_psf, s.base.render);
+  return render::flux_fraction_on(*r.star_psf, p.x_px, p.y_px, render::star_window(p.x_px, p.y_px, radius, r.win));
+}
+
+MeasuredRun simulate_run(const MicrostepScenario& s, const RunSpec& run, const PositionTick& tick) {
   const std::vector<TurntablePosition> traj = trajectory(s, run);
   const RunRenderer r(s, run, traj);
   const FrameMeasurer measurer(s);
@@ -292,6 +300,7 @@ MeasuredRun simulate_run(const MicrostepScenario& s, const RunSpec& run) {
     rec.true_y = p.y_px;
     summarize(cs, rec, saturated[i]);
     for (const auto& c : cs) flags[i] |= c.flags;
+    if (tick) tick();
   });
   for (std::size_t i = 0; i < traj.size(); ++i) {
     if (m.positions[i].frames_ok == 0) no_centroid(s.base.file, run, m.positions[i], flags[i]);
@@ -355,7 +364,7 @@ MeasuredRun measure_run_from_disk(const MicrostepScenario& s, const RunSpec& run
   auto where = [&](std::size_t row) { return csv_path.string() + ":" + std::to_string(t.line(row)); };
   // Rows grouped by position index, in file order within a position.
   std::map<long long, std::vector<std::size_t>> groups;
-  for (std::size_t row = 0; row < t.rows(); ++row) groups[t.integer(row, c_pos)].push_back(row);
+  for (std::size_t row = 0; row < t.rows(); ++row) groups[t.integer_in(row, c_pos, 0, 100000000)].push_back(row);
   if (groups.size() < 3)
     throw InputError(csv_path.string() + ": " + std::to_string(groups.size()) +
                      " turntable position(s); a micro-step run needs at least 3");
@@ -401,7 +410,12 @@ MeasuredRun measure_run_from_disk(const MicrostepScenario& s, const RunSpec& run
                          std::to_string(img.height()) + " px, the run's first frame '" + first_file + "' is " +
                          std::to_string(w0) + " x " + std::to_string(h0));
       }
-      if (has_origin) img.set_origin(int(t.integer(row, c_ox)), int(t.integer(row, c_oy)));
+      if (has_origin) {
+        // The file's window must lie inside the sensor (so every full-frame index fits).
+        const auto& sensor = s.base.detector.sensor;
+        img.set_origin(int(t.integer_in(row, c_ox, 0, sensor.width_px - img.width())),
+                       int(t.integer_in(row, c_oy, 0, sensor.height_px - img.height())));
+      }
       cs.push_back(measurer.measure(img));
       flags |= cs.back().flags;
     }
@@ -422,8 +436,8 @@ MeasuredRun measure_run_from_disk(const MicrostepScenario& s, const RunSpec& run
   return m;
 }
 
-MeasuredRun measure_run(const MicrostepScenario& s, const RunSpec& run) {
-  return run.frames_csv.empty() ? simulate_run(s, run) : measure_run_from_disk(s, run, run.frames_csv);
+MeasuredRun measure_run(const MicrostepScenario& s, const RunSpec& run, const PositionTick& tick) {
+  return run.frames_csv.empty() ? simulate_run(s, run, tick) : measure_run_from_disk(s, run, run.frames_csv);
 }
 
 analysis::AxisRun MeasuredRun::axis_run(analysis::Axis a) const {

@@ -26,10 +26,7 @@ using scene::ParamTable;
 const std::vector<std::string> kMethods{"polynomial", "sine", "fourier", "integrated", "position", "fourier2d"};
 
 int int_in(const ParamTable& t, const std::string& key, long long def, long long lo, long long hi) {
-  const long long v = t.get_int(key, def);
-  if (v < lo || v > hi)
-    t.fail(key, "must be in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " + std::to_string(v));
-  return int(v);
+  return int(t.get_int_in(key, def, lo, hi));
 }
 
 std::optional<double> opt_unit(const ParamTable& t, const std::string& key) {
@@ -61,10 +58,7 @@ MicrostepParams load_microstep(const ParamTable& t, const scene::Scenario& base)
     if (n > 100000) t.fail("travel_px", "gives more than 100000 positions at this step");
     m.positions = int(n);
   } else {
-    const long long n = t.get_int("positions", m.positions);
-    if (n < 3) t.fail("positions", "a micro-step run needs at least 3 positions (2 steps), got " + std::to_string(n));
-    if (n > 100000) t.fail("positions", "must be at most 100000");
-    m.positions = int(n);
+    m.positions = int_in(t, "positions", m.positions, 3, 100000);
   }
   m.frames_per_position = int_in(t, "frames_per_position", m.frames_per_position, 1, 10000);
   if (std::uint64_t(m.positions) * std::uint64_t(m.frames_per_position) > 100000000ull)
@@ -79,12 +73,16 @@ MicrostepParams load_microstep(const ParamTable& t, const scene::Scenario& base)
   if (e && mag) t.fail("electrons", "give electrons or magnitude, not both");
   if (!e && !mag) t.fail("electrons", "the star needs electrons (per exposure) or magnitude");
   if (e) {
-    if (!(*e > 0.0)) t.fail("electrons", "must be > 0");
+    if (!(*e > 0.0 && *e <= scene::kMaxElectrons))
+      t.fail("electrons", "must be in (0, 1e+15] e- per exposure, got " + std::to_string(*e));
     m.electrons = *e;
+    m.brightness_key = "microstep.electrons";
   } else {
     if (*mag < -30 || *mag > 40) t.fail("magnitude", "must be in -30..40");
     m.electrons = optics::Photometry(base.photometry).electrons(*mag, base.exposure_s);
     if (!(m.electrons > 0.0)) t.fail("magnitude", "gives no electrons (exposure_s = 0?)");
+    if (!(m.electrons <= scene::kMaxElectrons)) t.fail("magnitude", "gives more than 1e+15 e- per exposure");
+    m.brightness_key = "microstep.magnitude";
   }
   const std::string img = t.get_choice("image", "dn", {"dn", "mean_dn", "mean_electrons"});
   m.image = img == "dn" ? ImageKind::Dn : img == "mean_dn" ? ImageKind::MeanDn : ImageKind::MeanElectrons;
@@ -311,6 +309,7 @@ MicrostepScenario parse_microstep_scenario(const std::string& text, const std::s
                                            const std::string& base_dir) {
   const toml::table doc = scene::parse_toml(text, file_name);
   const ParamTable root(doc, file_name);
+  root.set_driver("starsim microstep", scene::all_sections());
   MicrostepScenario s;
   s.base_dir = base_dir;
   s.base = scene::parse_scenario_tables(root, text, file_name, base_dir);
@@ -338,12 +337,9 @@ MicrostepScenario parse_microstep_scenario(const std::string& text, const std::s
 }
 
 MicrostepScenario load_microstep_scenario(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open scenario file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
   const std::filesystem::path p(path);
-  return parse_microstep_scenario(ss.str(), path, p.has_parent_path() ? p.parent_path().string() : ".");
+  return parse_microstep_scenario(scene::read_scenario_text(path), path,
+                                  p.has_parent_path() ? p.parent_path().string() : ".");
 }
 
 }  // namespace starsim::experiments

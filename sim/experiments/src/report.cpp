@@ -531,7 +531,6 @@ json report_json(const MicrostepResults& r, const analysis::Provenance& prov) {
     for (const auto& [name, model] : am->models) j["models"][ax(am->axis)][name] = analysis::to_json(*model, prov);
     for (const auto& n : am->notes) j["notes"].push_back(n);
   }
-  j["timing_s"] = {{"measure", r.seconds_measure}, {"fit_and_evaluate", r.seconds_fit}};
   return j;
 }
 
@@ -634,15 +633,19 @@ std::string microstep_markdown(const MicrostepResults& r) {
   markdown_methods(o, r);
   markdown_findings(o, r);
   markdown_notes(o, r);
-  o << "Measured in " << fixed(r.seconds_measure, 2) << " s, fitted and evaluated in " << fixed(r.seconds_fit, 3)
-    << " s.\n";
   return o.str();
 }
 
-std::string write_microstep_report(const MicrostepResults& r, const std::string& out_dir) {
+std::string write_microstep_report(const MicrostepResults& r, const std::string& out_dir, bool force) {
+  io::OutputDir out(out_dir, {force, "microstep"});
+  std::string md = write_microstep_files(r, out);
+  out.commit();
+  return md;
+}
+
+std::string write_microstep_files(const MicrostepResults& r, io::OutputDir& out) {
   const std::string md = microstep_markdown(r);
   const analysis::Provenance prov = model_provenance(r.scenario);
-  io::OutputDir out(out_dir);
   io::write_text_atomic(out.path("report.md"), md);
   io::write_text_atomic(out.path("report.json"), report_json(r, prov).dump(2) + "\n");
   io::write_text_atomic(out.path("table1.csv"), table1_csv(r));
@@ -662,12 +665,18 @@ std::string write_microstep_report(const MicrostepResults& r, const std::string&
   for (const auto& [name, set] : sets)
     io::write_text_atomic(out.path("models/correction_" + name + ".json"), analysis::to_json(set, prov).dump(2) + "\n");
   if (r.scenario.report.plots) write_plots(r, out);
-  out.commit();
   return md;
 }
 
-std::string run_microstep(const MicrostepScenario& s, const std::string& out_dir) {
-  return write_microstep_report(compute_microstep(s), out_dir);
+std::string run_microstep(const MicrostepScenario& s, const std::string& out_dir, const MicrostepOptions& options) {
+  // The output folder is locked and checked before the (long) measurement.
+  io::OutputDir out(out_dir, {options.force, "microstep"});
+  const MicrostepResults r = compute_microstep(s, options.monitor);
+  std::string md = write_microstep_files(r, out);
+  out.commit();
+  options.monitor.note("measured in " + fixed(r.seconds_measure, 2) + " s, fitted and evaluated in " +
+                         fixed(r.seconds_fit, 3) + " s");
+  return md;
 }
 
 }  // namespace starsim::experiments

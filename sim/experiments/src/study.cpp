@@ -3,6 +3,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <atomic>
 #include <chrono>
 #include <set>
 
@@ -10,6 +11,7 @@
 #include "starsim/analysis/compensation_integrated.h"
 #include "starsim/analysis/compensation_series.h"
 #include "starsim/core/error.h"
+#include "text_util.h"
 
 namespace starsim::experiments {
 
@@ -19,8 +21,33 @@ using analysis::Axis;
 
 std::string axis_str(Axis a) { return analysis::axis_name(a); }
 
-// An analysis ParamError as a one-line InputError about a scenario key.
-[[noreturn]] void fit_error(const MicrostepScenario& s, const ParamError& e, const std::string& what) {
+// Distinct sub-pixel start coordinates of a run's steps (to 1e-6 px).
+std::size_t distinct_ux(const analysis::AxisSeries& r) {
+  std::set<long long> u;
+  for (double v : r.step_ux()) u.insert(std::llround(v * 1e6));
+  return u.size();
+}
+
+// An analysis ParamError as a one-line InputError about a scenario key. When
+// the reference run itself cannot support the fit (its centroid barely moves:
+// a saturated or pixel-locked star), the data are blamed, not the model.
+[[noreturn]] void fit_error(const MicrostepScenario& s, const ParamError& e, const std::string& what,
+                            const StudyRun* ref = nullptr, const analysis::AxisSeries* series = nullptr) {
+  if (ref && series) {
+    const std::size_t n = distinct_ux(*series), frames = series->positions() * std::size_t(s.microstep.frames_per_position);
+    const int needed = s.compensation.order + 1;
+    // Blame the data when the centroid stalls (far fewer distinct values than
+    // steps); with enough distinct values the order is too high for the run.
+    if (n < std::size_t(needed) && 2 * n < series->steps() && ref->measured.spec.frames_csv.empty()) {
+      const std::string key = ref->measured.saturated_frames * 2 > int(frames) ? s.microstep.brightness_key
+                                                                             : std::string("centroid.method");
+      throw InputError(s.base.file + ": key '" + key + "': " + what + ": the centroid takes only " +
+                       std::to_string(n) + " distinct sub-pixel values over " + std::to_string(series->steps()) +
+                       " steps (" + std::to_string(ref->measured.saturated_frames) + " of " + std::to_string(frames) +
+                       " frames saturated), fewer than the " + std::to_string(needed) +
+                       " a fit needs: the star image does not respond to sub-pixel motion");
+    }
+  }
   const std::string k = e.key();
   const std::string key = k == "order" || k == "harmonics" || k == "harmonics_u" || k == "harmonics_v" || k == "form"
                               ? "compensation." + k
@@ -57,7 +84,7 @@ AxisModels fit_axis(const MicrostepScenario& s, const std::vector<StudyRun>& run
     }
     if (c.wants("position")) m.models["position"] = analysis::fit_position_model(R, series("fourier", c));
   } catch (const ParamError& e) {
-    fit_error(s, e, what);
+    fit_error(s, e, what, ref, &R);
   }
   if (c.wants("integrated")) {
     analysis::IntegrationParams ip;
@@ -133,13 +160,25 @@ const MethodResult* MicrostepResults::result(const std::string& run, Axis a, con
   return nullptr;
 }
 
-MicrostepResults compute_microstep(const MicrostepScenario& s) {
+MicrostepResults compute_microstep(const MicrostepScenario& s, const Monitor& monitor) {
   MicrostepResults out;
   out.scenario = s;
   const auto t0 = std::chrono::steady_clock::now();
+  for (const auto& run : s.runs)
+    if (run.frames_csv.empty())
+      if (const double kept = run_flux_kept(s, run); 1.0 - kept > 2.0 * s.base.render.flux_eps + 1e-12)
+        monitor.warning(s.base.file + ": run '" + run.name + "': " + detail::fixed(100.0 * (1.0 - kept), 3) +
+                        "% of the star's flux falls outside its rendered window (microstep.window_px = " +
+                        std::to_string(s.microstep.window_px) + ", render.max_radius_px = " +
+                        std::to_string(s.base.render.max_radius_px) + ")");
+  std::uint64_t total = 0;
+  for (const auto& run : s.runs) total += run.frames_csv.empty() ? std::uint64_t(s.microstep.positions) : 0;
+  std::atomic<std::uint64_t> done{0};
+  const PositionTick tick = [&] { monitor.progress("positions", done.fetch_add(1) + 1, total); };
+  if (total) monitor.progress("positions", 0, total);
   out.runs.resize(s.runs.size());
   tbb::parallel_for(std::size_t(0), s.runs.size(), [&](std::size_t i) {
-    out.runs[i].measured = measure_run(s, s.runs[i]);
+    out.runs[i].measured = measure_run(s, s.runs[i], tick);
   });
   for (auto& r : out.runs) {
     const RunAxes a = run_axes(r.measured.spec);

@@ -3,9 +3,11 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <ctime>
 
 #include "starsim/core/error.h"
+#include "starsim/core/limits.h"
 
 namespace fs = std::filesystem;
 
@@ -44,8 +46,11 @@ bool parse_double(std::string_view s, double& out) { return parse_whole(s, out);
 bool parse_int64(std::string_view s, long long& out) { return parse_whole(s, out); }
 bool parse_uint64(std::string_view s, unsigned long long& out) { return parse_whole(s, out); }
 
-std::string now_utc() {
-  const std::time_t t = std::time(nullptr);
+std::string source_date_utc() {
+  const char* e = std::getenv("SOURCE_DATE_EPOCH");
+  long long secs = 0;
+  if (!e || !parse_int64(e, secs) || secs < 0 || secs > 253402300799LL) return {};  // up to 9999-12-31
+  const std::time_t t = std::time_t(secs);
   std::tm tm{};
   gmtime_r(&t, &tm);
   char buf[32];
@@ -53,7 +58,7 @@ std::string now_utc() {
   return buf;
 }
 
-std::string date_or_now(const FrameMeta& meta) { return meta.date_utc.empty() ? now_utc() : meta.date_utc; }
+std::string file_date(const FrameMeta& meta) { return meta.date_utc.empty() ? source_date_utc() : meta.date_utc; }
 
 std::string creator() { return std::string("starsim ") + STARSIM_VERSION; }
 
@@ -90,7 +95,7 @@ std::vector<std::pair<std::string, std::string>> meta_to_attributes(const FrameM
   if (m.seed) a.emplace_back("starsim:seed", std::to_string(*m.seed));
   if (m.frame) a.emplace_back("starsim:frame", std::to_string(*m.frame));
   if (!m.scenario.empty()) a.emplace_back("starsim:scenario", m.scenario);
-  a.emplace_back("starsim:date", date_or_now(m));
+  if (const std::string d = file_date(m); !d.empty()) a.emplace_back("starsim:date", d);
   a.emplace_back("starsim:convention", kPixelConvention);
   a.emplace_back("starsim:creator", creator());
   for (const auto& [k, v] : m.extras) a.emplace_back("starsim:extra:" + k, v);
@@ -145,6 +150,16 @@ void require_readable_file(const fs::path& p) {
   const auto st = fs::status(p, ec);
   if (!fs::exists(st)) fail(p, "cannot read: file does not exist");
   if (fs::is_directory(st)) fail(p, "cannot read: it is a folder, not a file");
+  if (!fs::is_regular_file(st)) fail(p, "cannot read: not a regular file (a FIFO, device or socket)");
+}
+
+void check_image_size(const fs::path& p, long long width, long long height, double bytes_per_pixel) {
+  if (width < 1 || height < 1 || width > 65536 || height > 65536)
+    fail(p, "cannot read: image of " + std::to_string(width) + " x " + std::to_string(height) +
+                " px; starsim reads frames of 1..65536 px per side");
+  const std::string m = memory_excess(bytes_per_pixel * double(width) * double(height),
+                                      "reading this " + std::to_string(width) + " x " + std::to_string(height) + " px image");
+  if (!m.empty()) fail(p, "cannot read: " + m);
 }
 
 }  // namespace starsim::io::detail

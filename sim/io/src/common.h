@@ -21,10 +21,11 @@ bool parse_double(std::string_view s, double& out);
 bool parse_int64(std::string_view s, long long& out);
 bool parse_uint64(std::string_view s, unsigned long long& out);
 
-// Current UTC time as "YYYY-MM-DDThh:mm:ss".
-std::string now_utc();
-// meta.date_utc, or now_utc() if empty.
-std::string date_or_now(const FrameMeta& meta);
+// SOURCE_DATE_EPOCH (reproducible-builds.org) as "YYYY-MM-DDThh:mm:ss" UTC,
+// or "" when it is not set: files never carry the wall-clock time.
+std::string source_date_utc();
+// The date a file records: meta.date_utc, else source_date_utc() ("" = none).
+std::string file_date(const FrameMeta& meta);
 // "starsim 0.1.0"
 std::string creator();
 
@@ -41,7 +42,11 @@ FrameMeta meta_from_attributes(const std::filesystem::path& p,
 
 // Lower-case extension including the dot (".fits").
 std::string lower_extension(const std::filesystem::path& p);
-// Throws InputError "p: cannot read: file does not exist" (or "is a folder").
+// Throws InputError "p: cannot read: file does not exist" (or "is a folder",
+// "not a regular file": a FIFO or device is never opened, so it cannot block).
 void require_readable_file(const std::filesystem::path& p);
+// Throws InputError unless a width x height image (1..65536 px per side)
+// needing bytes_per_pixel fits in this process's memory (core/limits.h).
+void check_image_size(const std::filesystem::path& p, long long width, long long height, double bytes_per_pixel);
 
 }  // namespace starsim::io::detail

@@ -6,6 +6,7 @@
 
 #include "common.h"
 #include "starsim/core/error.h"
+#include "starsim/core/limits.h"
 
 namespace fs = std::filesystem;
 
@@ -136,6 +137,14 @@ double CsvTable::number_or_nan(std::size_t row, std::size_t col) const {
   return empty(row, col) ? std::nan("") : number(row, col);
 }
 
+long long CsvTable::integer_in(std::size_t row, std::size_t col, long long lo, long long hi) const {
+  const long long v = integer(row, col);
+  if (v < lo || v > hi)
+    throw InputError(source_ + ":" + std::to_string(line(row)) + ": column '" + columns_.at(col) + "': " +
+                     std::to_string(v) + " is outside " + std::to_string(lo) + ".." + std::to_string(hi));
+  return v;
+}
+
 long long CsvTable::integer(std::size_t row, std::size_t col) const {
   long long v = 0;
   if (!detail::parse_int64(text(row, col), v))
@@ -152,12 +161,7 @@ std::vector<double> CsvTable::numbers(std::string_view name) const {
 }
 
 CsvTable read_csv(const fs::path& path) {
-  detail::require_readable_file(path);
-  std::ifstream f(path, std::ios::binary);
-  if (!f) detail::fail(path, "cannot read: cannot open the file");
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  return CsvTable::parse(ss.str(), path.string());
+  return CsvTable::parse(read_text_file(path, kMaxCsvBytes, "CSV table"), path.string());
 }
 
 std::string csv_field(std::string_view s) {

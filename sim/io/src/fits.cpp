@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -186,14 +187,23 @@ void write_fits(const fs::path& path, const ImageF& image, const FrameMeta& meta
   detail::check_adc_bits(path, meta.adc_bits);
   if (meta.adc_bits > 0) detail::check_dn_integers(path, image, meta.adc_bits);
   const std::size_t n = image.size();
-  const std::string date = detail::date_or_now(meta);
+  const std::string date = detail::file_date(meta);
 
   for (const auto& [k, v] : meta.extras) extra_card(path, k, v);  // refuse bad extras before writing
 
-  write_atomic(path, [&](const fs::path& tmp) {
+  // Built in memory, then written with checked writes (write_bytes_atomic).
+  struct Buffer {
+    void* p = std::malloc(2880);
+    std::size_t size = 2880;
+    ~Buffer() { std::free(p); }
+  } mem;
+  if (!mem.p) throw std::bad_alloc();
+  LONGLONG data_end = 0;
+  {
     fitsfile* f = nullptr;
     int status = 0;
-    if (fits_create_diskfile(&f, tmp.c_str(), &status)) fail(path, "cannot write: " + fits_reason(status));
+    if (fits_create_memfile(&f, &mem.p, &mem.size, 1 << 20, std::realloc, &status))
+      fail(path, "cannot write: " + fits_reason(status));
     struct Closer {  // closes the file if an exception leaves early
       fitsfile*& f;
       ~Closer() {
@@ -237,7 +247,7 @@ void write_fits(const fs::path& path, const ImageF& image, const FrameMeta& meta
       fits_write_key(f, TINT, "XORIGIN", &ox, "0-based full-frame column of pixel (0,0)", &status);
       fits_write_key(f, TINT, "YORIGIN", &oy, "0-based full-frame row of pixel (0,0)", &status);
     }
-    write_string(f, "DATE", date, "UTC date of file creation", &status);
+    if (!date.empty()) write_string(f, "DATE", date, "UTC date (SOURCE_DATE_EPOCH or the caller's)", &status);
     write_string(f, "CREATOR", detail::creator(), "program that wrote this file", &status);
     write_string(f, "PIXCONV", kPixelConvention, "pixel convention", &status);
     fits_write_comment(f, "Image row y=0 is the first FITS row: FITS pixel (x+1, y+1) = image(x, y).", &status);
@@ -248,11 +258,15 @@ void write_fits(const fs::path& path, const ImageF& image, const FrameMeta& meta
       fits_write_comment(f, "continues it; %XX is the byte XX (hex).", &status);
       for (const auto& c : cards) fits_write_history(f, c.c_str(), &status);
     }
+    LONGLONG head = 0, data = 0;
+    fits_get_hduaddrll(f, &head, &data, &data_end, &status);
     if (status) fail(path, "cannot write: " + fits_reason(status));
     fitsfile* done = f;
     f = nullptr;
     if (fits_close_file(done, &status)) fail(path, "cannot write: " + fits_reason(status));
-  });
+  }
+  if (data_end <= 0 || std::size_t(data_end) > mem.size) fail(path, "cannot write: CFITSIO produced no complete file");
+  write_bytes_atomic(path, {static_cast<const unsigned char*>(mem.p), std::size_t(data_end)});
 }
 
 FrameFile read_fits(const fs::path& path) {
@@ -297,6 +311,7 @@ FrameFile read_fits(const fs::path& path) {
   if (naxis == 1 || naxes[2] != 1)
     fail(path, "cannot read: image of " + std::to_string(naxis) + " axes; a 2-D image is needed");
 
+  detail::check_image_size(path, naxes[0], naxes[1], 8.0);
   FrameFile out;
   ImageF img(static_cast<int>(naxes[0]), static_cast<int>(naxes[1]));
   long fpixel[3] = {1, 1, 1};

@@ -1,4 +1,5 @@
 // EXR and PNG writers and the generic OpenImageIO reader.
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #if defined(__SANITIZE_ADDRESS__)
@@ -25,15 +26,20 @@ namespace {
 
 using detail::fail;
 
-// Opens `format` ("openexr", "png") on tmp, writes the interleaved buffer.
-void write_oiio(const fs::path& target, const fs::path& tmp, const char* format,
-                const OIIO::ImageSpec& spec, const void* data) {
+// Encodes the interleaved buffer as `format` ("openexr", "png") in memory,
+// then writes the bytes to `target` atomically with checked writes (so a full
+// disk or a file-size limit cannot leave a truncated file behind).
+void write_oiio(const fs::path& target, const char* format, const OIIO::ImageSpec& spec, const void* data) {
   auto out = OIIO::ImageOutput::create(format);
   if (!out) fail(target, std::string("cannot write: OpenImageIO has no ") + format + " writer: " + OIIO::geterror());
-  if (!out->open(tmp.string(), spec)) fail(target, "cannot write: " + out->geterror());
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput mem(bytes);
+  out->set_ioproxy(&mem);
+  if (!out->open(target.string(), spec)) fail(target, "cannot write: " + out->geterror());
   const bool ok = out->write_image(spec.format, data);
   const std::string err = ok ? std::string() : out->geterror();
   if (!out->close() || !ok) fail(target, "cannot write: " + (ok ? out->geterror() : err));
+  write_bytes_atomic(target, bytes);
 }
 
 void add_attributes(OIIO::ImageSpec& spec, const FrameMeta& meta) {
@@ -90,7 +96,7 @@ void write_exr(const fs::path& path, const ImageF& image, const FrameMeta& meta,
     buf[i * nch] = image.data()[i];
     for (int c = 1; c < nch; ++c) buf[i * nch + c] = extra[std::size_t(c - 1)].image.data()[i];
   }
-  write_atomic(path, [&](const fs::path& tmp) { write_oiio(path, tmp, "openexr", spec, buf.data()); });
+  write_oiio(path, "openexr", spec, buf.data());
 }
 
 void write_png(const fs::path& path, const ImageF& image, const FrameMeta& meta) {
@@ -107,7 +113,7 @@ void write_png(const fs::path& path, const ImageF& image, const FrameMeta& meta)
   if (eight) b8.assign(image.data(), image.data() + image.size());  // exact: checked integers <= 255
   else b16.assign(image.data(), image.data() + image.size());
   const void* data = eight ? static_cast<const void*>(b8.data()) : static_cast<const void*>(b16.data());
-  write_atomic(path, [&](const fs::path& tmp) { write_oiio(path, tmp, "png", spec, data); });
+  write_oiio(path, "png", spec, data);
 }
 
 namespace {
@@ -124,6 +130,8 @@ FrameFile read_oiio(const fs::path& path, const char* expect, const char* what) 
   const int nch = spec.nchannels;
   if (spec.depth > 1) fail(path, "cannot read: a volume image (depth " + std::to_string(spec.depth) + ")");
   if (spec.width <= 0 || spec.height <= 0 || nch <= 0) fail(path, "cannot read: empty image");
+  if (nch > 64) fail(path, "cannot read: " + std::to_string(nch) + " channels (at most 64)");
+  detail::check_image_size(path, spec.width, spec.height, 8.0 * nch + 4.0);
 
   // Which channel is the frame.
   int main_ch = -1;

@@ -1,13 +1,18 @@
 #include "starsim/io/output_dir.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
-#include <cstdlib>
+#include <cstdio>
 #include <cstring>
-#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <system_error>
@@ -26,7 +31,7 @@ std::atomic<unsigned long> g_tmp_counter{0};
 // Hidden sibling of `target` unique to this process and call.
 fs::path temp_sibling(const fs::path& target) {
   const auto n = g_tmp_counter.fetch_add(1);
-  std::string name = ".";
+  std::string name(1, '.');  // (appends, not "." + s: GCC 12 warns falsely on that)
   name += target.filename().string();
   name += '.';
   name += std::to_string(::getpid());
@@ -36,65 +41,223 @@ fs::path temp_sibling(const fs::path& target) {
   return target.parent_path() / name;
 }
 
-[[noreturn]] void fail(const fs::path& p, const std::string& reason) { detail::fail(p, reason); }
+[[noreturn]] void fail_input(const fs::path& p, const std::string& reason) { detail::fail(p, reason); }
+
+[[noreturn]] void fail_output(const fs::path& p, const std::string& reason) {
+  throw OutputError(p.string() + ": " + reason);
+}
+
+// Registry of live OutputDirs, for abandon_all_outputs().
+struct Live {
+  fs::path staging, lock;
+};
+std::mutex g_mutex;             // guards g_live and every commit's folder exchange
+std::vector<Live*> g_live;
+
+// The parent folder of a target ("." for a bare name).
+fs::path parent_of(const fs::path& target) {
+  return target.parent_path().empty() ? fs::path(".") : target.parent_path();
+}
+
+// Names of the hidden siblings of `target`.
+std::string sibling(const fs::path& target, const char* what) {
+  std::string name(1, '.');
+  name += target.filename().string();
+  name += ".starsim-";
+  name += what;
+  return name;
+}
+
+// renameat2(RENAME_EXCHANGE) (Linux >= 3.15, glibc >= 2.28): swaps two existing paths atomically.
+int exchange(const fs::path& a, const fs::path& b) {
+  return ::renameat2(AT_FDCWD, a.c_str(), AT_FDCWD, b.c_str(), RENAME_EXCHANGE);
+}
+
+void remove_tree(const fs::path& p) noexcept {
+  std::error_code ec;
+  fs::remove_all(p, ec);  // does not follow symbolic links
+}
+
+// A folder is a committed starsim run if it holds a manifest that says so
+// (read without following a symlink).
+bool has_manifest(const fs::path& folder) {
+  const fs::path m = folder / kRunManifest;
+  const int fd = ::open(m.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
+  if (fd < 0) return false;
+  struct stat st{};
+  std::string text;
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size < (64 << 20)) {
+    text.resize(std::size_t(st.st_size));
+    std::size_t n = 0;
+    while (n < text.size()) {
+      const ssize_t r = ::read(fd, text.data() + n, text.size() - n);
+      if (r <= 0) break;
+      n += std::size_t(r);
+    }
+    text.resize(n);
+  }
+  ::close(fd);
+  try {
+    const auto j = nlohmann::json::parse(text);
+    return j.is_object() && j.contains("starsim_run");
+  } catch (const nlohmann::json::exception&) {
+    return false;
+  }
+}
 
 }  // namespace
 
+// ---- files ------------------------------------------------------------------
+
 void write_atomic(const fs::path& target, const std::function<void(const fs::path&)>& write) {
-  if (target.filename().empty()) fail(target, "not a file name");
-  const fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  if (target.filename().empty()) fail_input(target, "not a file name");
+  const fs::path dir = parent_of(target);
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) fail(target, "cannot write: folder '" + dir.string() + "' does not exist");
-  if (fs::is_directory(target, ec)) fail(target, "cannot write: a folder of that name exists");
+  if (!fs::is_directory(dir, ec)) fail_input(target, "cannot write: folder '" + dir.string() + "' does not exist");
+  if (fs::is_directory(target, ec)) fail_input(target, "cannot write: a folder of that name exists");
   const fs::path tmp = temp_sibling(target);
   try {
     write(tmp);
-    if (!fs::exists(tmp, ec)) fail(target, "cannot write: the writer produced no file");
+    if (!fs::exists(tmp, ec)) fail_output(target, "cannot write: the writer produced no file");
     fs::rename(tmp, target);
   } catch (const fs::filesystem_error& e) {
     fs::remove(tmp, ec);
-    fail(target, std::string("cannot write: ") + e.code().message());
+    fail_output(target, std::string("cannot write: ") + e.code().message());
   } catch (...) {
     fs::remove(tmp, ec);
     throw;
   }
 }
 
-void write_text_atomic(const fs::path& target, std::string_view content) {
+void write_bytes_atomic(const fs::path& target, std::span<const unsigned char> bytes) {
   write_atomic(target, [&](const fs::path& tmp) {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) fail(target, std::string("cannot write: ") + std::strerror(errno));
-    f.write(content.data(), std::streamsize(content.size()));
-    f.close();
-    if (!f) fail(target, "cannot write: write error (disk full?)");
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, 0666);
+    if (fd < 0) fail_output(target, std::string("cannot write: ") + std::strerror(errno));
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+      const ssize_t r = ::write(fd, bytes.data() + done, bytes.size() - done);
+      if (r < 0 && errno == EINTR) continue;
+      if (r <= 0) {
+        const std::string reason = r < 0 ? std::strerror(errno) : "no progress";
+        ::close(fd);
+        fail_output(target, "cannot write: " + reason + " after " + std::to_string(done) + " of " +
+                                std::to_string(bytes.size()) + " bytes");
+      }
+      done += std::size_t(r);
+    }
+    if (::close(fd) != 0) fail_output(target, std::string("cannot write: ") + std::strerror(errno));
   });
 }
 
-OutputDir::OutputDir(fs::path target) : target_(std::move(target)) {
-  if (target_.empty()) fail(".", "output folder name is empty");
-  std::error_code ec;
-  const auto st = fs::status(target_, ec);
-  if (fs::exists(st)) {
-    if (!fs::is_directory(st)) fail(target_, "cannot use as output folder: it is not a folder");
-  } else {
-    fs::create_directories(target_, ec);
-    if (ec) fail(target_, "cannot create output folder: " + ec.message());
-    created_target_ = true;
-  }
-  std::string templ = (target_ / ".starsim-staging-XXXXXX").string();
-  if (::mkdtemp(templ.data()) == nullptr) {
-    const std::string reason = std::strerror(errno);
-    if (created_target_) fs::remove(target_, ec);
-    fail(target_, "output folder is not writable: " + reason);
-  }
-  staging_ = templ;
+void write_text_atomic(const fs::path& target, std::string_view content) {
+  write_bytes_atomic(target, {reinterpret_cast<const unsigned char*>(content.data()), content.size()});
 }
 
-OutputDir::~OutputDir() {
+bool is_starsim_run(const fs::path& folder) { return has_manifest(folder); }
+
+// ---- run folders ---------------------------------------------------------------
+
+OutputDir::OutputDir(fs::path target, OutputOptions options) : target_(std::move(target)), options_(std::move(options)) {
+  if (target_.empty()) fail_input(".", "output folder name is empty");
+  target_ = target_.lexically_normal();
+  if (target_.filename().empty()) target_ = target_.parent_path();  // "out/" -> "out"
+  if (target_.filename() == "." || target_.filename() == ".." || target_.filename().empty())
+    fail_input(target_, "give the output folder by name (not '.' or '..')");
   std::error_code ec;
-  if (!committed_) fs::remove_all(staging_, ec);
-  if (created_target_ && fs::is_empty(target_, ec)) fs::remove(target_, ec);
+  const auto st = fs::symlink_status(target_, ec);
+  if (fs::is_symlink(st)) fail_input(target_, "the output folder is a symbolic link; give the folder it points to");
+  if (fs::exists(st) && !fs::is_directory(st)) fail_input(target_, "cannot use as output folder: it is not a folder");
+
+  // Parent folders: created if missing (and removed again if the run fails).
+  const fs::path parent = parent_of(target_);
+  {
+    std::vector<fs::path> missing;
+    for (fs::path d = parent; !d.empty() && !fs::exists(fs::symlink_status(d, ec)); d = d.parent_path()) {
+      missing.push_back(d);
+      if (d == d.parent_path()) break;
+    }
+    for (auto d = missing.rbegin(); d != missing.rend(); ++d) {
+      if (!fs::create_directory(*d, ec) && ec) {
+        release();
+        fail_output(*d, "cannot create output folder: " + ec.message());
+      }
+      made_parents_.push_back(*d);
+    }
+  }
+  if (!fs::is_directory(parent, ec)) fail_input(parent, "not a folder: cannot hold the output folder");
+
+  // Lock (see the header): retried if the file we locked was unlinked meanwhile.
+  lock_path_ = parent / sibling(target_, "lock");
+  while (true) {
+    const int fd = ::open(lock_path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (fd < 0) {
+      const std::string reason = std::strerror(errno);
+      release();
+      fail_output(target_, "cannot create the output lock " + lock_path_.string() + ": " + reason);
+    }
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      const int e = errno;
+      ::close(fd);
+      release();
+      if (e == EWOULDBLOCK) fail_input(target_, "output folder in use by another starsim run (lock " + lock_path_.string() + ")");
+      fail_output(target_, std::string("cannot lock the output folder: ") + std::strerror(e));
+    }
+    struct stat a{}, b{};
+    if (::fstat(fd, &a) == 0 && ::stat(lock_path_.c_str(), &b) == 0 && a.st_dev == b.st_dev && a.st_ino == b.st_ino) {
+      lock_fd_ = fd;
+      break;
+    }
+    ::close(fd);
+  }
+
+  // With the lock held, hidden siblings of the target are leftovers of a killed run.
+  const std::string stale = sibling(target_, "staging-"), old = sibling(target_, "old-");
+  for (const auto& e : fs::directory_iterator(parent, ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind(stale, 0) == 0 || n.rfind(old, 0) == 0) remove_tree(e.path());
+  }
+
+  if (fs::exists(st) && !fs::is_empty(target_, ec) && !options_.force && !has_manifest(target_)) {
+    release();
+    fail_input(target_, "is not empty and is not a starsim output folder (no " + std::string(kRunManifest) +
+                            "); choose another folder or add --force to replace it");
+  }
+
+  std::string templ = (parent / (stale + "XXXXXX")).string();
+  if (::mkdtemp(templ.data()) == nullptr) {
+    const std::string reason = std::strerror(errno);
+    release();
+    fail_output(target_, "output folder is not writable: " + reason);
+  }
+  staging_ = templ;
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  ::chmod(staging_.c_str(), 0777 & ~mask);  // mkdtemp makes 0700; a run folder is an ordinary folder
+  std::lock_guard<std::mutex> g(g_mutex);
+  g_live.push_back(new Live{staging_, lock_path_});
 }
+
+void OutputDir::release() noexcept {
+  std::lock_guard<std::mutex> g(g_mutex);
+  for (auto it = g_live.begin(); it != g_live.end(); ++it)
+    if ((*it)->lock == lock_path_) {
+      delete *it;
+      g_live.erase(it);
+      break;
+    }
+  if (!committed_ && !staging_.empty()) remove_tree(staging_);
+  if (lock_fd_ >= 0) {
+    ::unlink(lock_path_.c_str());  // before unlocking: a waiter re-checks the inode
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+  }
+  std::error_code ec;
+  if (!committed_)
+    for (auto d = made_parents_.rbegin(); d != made_parents_.rend(); ++d) fs::remove(*d, ec);  // only if empty
+  made_parents_.clear();
+}
+
+OutputDir::~OutputDir() { release(); }
 
 fs::path OutputDir::path(std::string_view relative) const {
   const fs::path rel = fs::path(relative).lexically_normal();
@@ -102,67 +265,72 @@ fs::path OutputDir::path(std::string_view relative) const {
     throw std::invalid_argument("OutputDir::path: '" + std::string(relative) + "' is not a relative file path");
   for (const auto& part : rel)
     if (part == "..") throw std::invalid_argument("OutputDir::path: '" + std::string(relative) + "' leaves the folder");
+  if (rel == fs::path(kRunManifest)) throw std::invalid_argument("OutputDir::path: the manifest is written by commit()");
   const fs::path p = staging_ / rel;
   std::error_code ec;
   fs::create_directories(p.parent_path(), ec);
-  if (ec) fail(target_ / rel, "cannot create folder: " + ec.message());
+  if (ec) fail_output(target_ / rel, "cannot create folder: " + ec.message());
   return p;
 }
 
 void OutputDir::commit() {
   if (committed_) throw std::logic_error("OutputDir::commit called twice");
-  // Files to move, collected before anything else is created in staging.
-  std::vector<fs::path> files;
+  // Manifest: every file with its size, sorted; no clock, so reruns are identical.
+  std::vector<std::pair<std::string, std::uintmax_t>> files;
   for (auto it = fs::recursive_directory_iterator(staging_); it != fs::recursive_directory_iterator(); ++it)
-    if (!it->is_directory()) files.push_back(fs::relative(it->path(), staging_));
+    if (it->is_regular_file()) files.emplace_back(fs::relative(it->path(), staging_).generic_string(), it->file_size());
   std::sort(files.begin(), files.end());
+  nlohmann::ordered_json m;
+  m["starsim_run"] = 1;
+  m["creator"] = detail::creator();
+  m["command"] = options_.command;
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const auto& [name, bytes] : files) list.push_back({{"path", name}, {"bytes", bytes}});
+  m["files"] = std::move(list);
+  write_text_atomic(staging_ / kRunManifest, m.dump(1) + "\n");
 
-  const fs::path backup = staging_ / ".starsim-replaced";
-  struct Move {
-    fs::path rel;
-    bool replaced = false;  // an existing target file was moved to backup
-    bool moved = false;     // the staged file is now in the target
-  };
-  std::vector<Move> done;
-  std::vector<fs::path> made_dirs;  // folders created in the target, in creation order
-  fs::path current;
-  try {
-    for (const auto& rel : files) {
-      current = target_ / rel;
-      // Create missing parent folders of the destination, remembering them.
-      std::vector<fs::path> missing;
-      for (fs::path d = current.parent_path(); d != target_ && !fs::exists(d); d = d.parent_path())
-        missing.push_back(d);
-      for (auto d = missing.rbegin(); d != missing.rend(); ++d) {
-        fs::create_directory(*d);
-        made_dirs.push_back(*d);
-      }
-      Move m{rel};
-      const auto st = fs::symlink_status(current);
-      if (fs::is_directory(st)) fail(current, "cannot write: a folder of that name exists");
-      done.push_back(m);
-      if (fs::exists(st)) {
-        fs::create_directories((backup / rel).parent_path());
-        fs::rename(current, backup / rel);
-        done.back().replaced = true;
-      }
-      fs::rename(staging_ / rel, current);
-      done.back().moved = true;
-    }
-  } catch (const std::exception& e) {
-    std::error_code ec;
-    for (auto m = done.rbegin(); m != done.rend(); ++m) {
-      if (m->moved) fs::rename(target_ / m->rel, staging_ / m->rel, ec);
-      if (m->replaced) fs::rename(backup / m->rel, target_ / m->rel, ec);
-    }
-    for (auto d = made_dirs.rbegin(); d != made_dirs.rend(); ++d) fs::remove(*d, ec);
-    if (dynamic_cast<const InputError*>(&e)) throw;
-    const auto* fe = dynamic_cast<const fs::filesystem_error*>(&e);
-    fail(current, "cannot move output into place: " + (fe ? fe->code().message() : std::string(e.what())));
-  }
+  std::unique_lock<std::mutex> g(g_mutex);  // an interrupt waits until the exchange is done
   std::error_code ec;
-  fs::remove_all(staging_, ec);
+  const bool exists = fs::exists(fs::symlink_status(target_, ec));
+  if (!exists) {
+    if (::rename(staging_.c_str(), target_.c_str()) != 0)
+      fail_output(target_, std::string("cannot move the run into place: ") + std::strerror(errno));
+  } else if (exchange(staging_, target_) != 0) {
+    if (errno != EINVAL && errno != ENOSYS && errno != EXDEV)
+      fail_output(target_, std::string("cannot move the run into place: ") + std::strerror(errno));
+    // No atomic exchange on this filesystem: move the old run aside, then the new one in.
+    const fs::path aside = parent_of(target_) / (sibling(target_, "old-") + std::to_string(::getpid()));
+    if (::rename(target_.c_str(), aside.c_str()) != 0)
+      fail_output(target_, std::string("cannot move the previous run aside: ") + std::strerror(errno));
+    if (::rename(staging_.c_str(), target_.c_str()) != 0) {
+      const std::string reason = std::strerror(errno);
+      ::rename(aside.c_str(), target_.c_str());
+      fail_output(target_, "cannot move the run into place: " + reason);
+    }
+    staging_ = aside;  // the old run, deleted below
+  }
   committed_ = true;
+  // The staging path now holds the previous run (or nothing): delete it.
+  for (Live* l : g_live)
+    if (l->lock == lock_path_) l->staging = staging_;
+  g.unlock();
+  remove_tree(staging_);
+}
+
+void abandon_all_outputs() noexcept {
+  // Never unlocked: the caller exits right after, and no commit may start.
+  g_mutex.lock();
+  for (Live* l : g_live) {
+    // Rename first, so writers still running cannot create files under the old name.
+    const fs::path trash = l->staging.string() + "-abandoned";
+    const fs::path& victim = ::rename(l->staging.c_str(), trash.c_str()) == 0 ? trash : l->staging;
+    for (int i = 0; i < 5; ++i) {
+      remove_tree(victim);
+      std::error_code ec;
+      if (!fs::exists(victim, ec)) break;
+    }
+    ::unlink(l->lock.c_str());
+  }
 }
 
 }  // namespace starsim::io

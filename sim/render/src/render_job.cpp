@@ -1,5 +1,6 @@
 #include "starsim/render/render_job.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -27,13 +28,19 @@ std::string frame_name(int f, const char* ext) {
 std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt) {
   if (opt.out_dir.empty()) throw InputError("--out: an output folder is required");
   std::vector<std::string> formats = opt.formats.empty() ? scenario.output.formats : opt.formats;
-  for (const auto& f : formats)
+  if (formats.empty()) throw InputError("--format: give at least one of exr, png, fits");
+  for (std::size_t i = 0; i < formats.size(); ++i) {
+    const auto& f = formats[i];
     if (f != "exr" && f != "png" && f != "fits")
       throw InputError("--format: '" + f + "' is not one of exr, png, fits");
+    if (std::find(formats.begin(), formats.begin() + std::ptrdiff_t(i), f) != formats.begin() + std::ptrdiff_t(i))
+      throw InputError("--format: '" + f + "' is listed twice");
+  }
   const int frames = opt.frames.value_or(scenario.frames);
   const std::uint64_t seed = opt.seed.value_or(scenario.seed);
 
   const Scene scene(scenario);  // validates and builds everything before any file is written
+  for (const auto& w : scene.warnings()) opt.monitor.warning(w);
   const auto& det = scene.detector().params();
 
   io::FrameMeta meta;
@@ -55,8 +62,9 @@ std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt
                         convert<float>(scene.detector().mean_electrons(expected, scenario.exposure_s, seed, &patterns)),
                         "electron"});
 
-  io::OutputDir out(opt.out_dir);
+  io::OutputDir out(opt.out_dir, {opt.force, "render"});
   std::vector<io::TruthRow> truth;
+  opt.monitor.progress("frames", 0, std::uint64_t(frames));
   for (int f = 0; f < frames; ++f) {
     const ImageF dn = scene.detector().expose(expected, scenario.exposure_s, seed, std::uint32_t(f), &patterns);
     meta.frame = f;
@@ -68,7 +76,8 @@ std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt
     for (const auto& st : scene.stars())
       truth.push_back({f, st.id, st.x_px, st.y_px, st.electrons,
                        st.magnitude ? *st.magnitude : std::numeric_limits<double>::quiet_NaN(),
-                       st.field_x_deg, st.field_y_deg});
+                       st.field_x_deg, st.field_y_deg, st.in_frame, st.flux_in_frame_e});
+    opt.monitor.progress("frames", std::uint64_t(f) + 1, std::uint64_t(frames));
   }
   io::write_truth_csv(out.path("truth.csv"), truth);
   io::write_truth_json(out.path("truth.json"), truth);

@@ -2,17 +2,36 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 #include <vector>
 
 #include <tbb/parallel_for.h>
 
 #include "starsim/core/error.h"
+#include "starsim/core/limits.h"
 #include "starsim/optics/photometry.h"
 
 namespace starsim::render {
 
+WindowSize window_size(const optics::Psf& psf, const scene::RenderSettings& settings) {
+  const double eps = settings.flux_eps, cap = settings.max_radius_px;
+  auto outside = [&](double r) { return 1.0 - psf.integrate({-r, r, -r, r}); };
+  const double r0 = std::min(psf.radius(eps), cap);
+  if (outside(r0) <= eps) return {r0, false};
+  // The model's radius hint stops short of flux_eps (an Airy tail): grow the
+  // window up to the cap, to the smallest half-size that holds 1 - flux_eps.
+  if (r0 >= cap || outside(cap) > eps) return {cap, true};
+  double lo = r0, hi = cap;
+  for (int it = 0; it < 30 && hi - lo > 1e-3; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (outside(mid) > eps ? lo : hi) = mid;
+  }
+  return {hi, false};
+}
+
 double window_radius_px(const optics::Psf& psf, const scene::RenderSettings& settings) {
-  return std::min(psf.radius(settings.flux_eps), double(settings.max_radius_px));
+  return window_size(psf, settings).radius_px;
 }
 
 void add_star(ImageD& img, const optics::Psf& psf, double x, double y, double electrons,
@@ -20,12 +39,23 @@ void add_star(ImageD& img, const optics::Psf& psf, double x, double y, double el
   add_star(img, psf, x, y, electrons, ap, window_radius_px(psf, settings));
 }
 
+Window star_window(double x, double y, double r, const Window& b) {
+  // Clip in double before converting: the position may be far off the frame.
+  const double x0 = std::max(std::floor(x - r), double(b.x0)), x1 = std::min(std::ceil(x + r), double(b.x1() - 1));
+  const double y0 = std::max(std::floor(y - r), double(b.y0)), y1 = std::min(std::ceil(y + r), double(b.y1() - 1));
+  if (!(x0 <= x1 && y0 <= y1)) return {b.x0, b.y0, 0, 0};
+  return {int(x0), int(y0), int(x1 - x0) + 1, int(y1 - y0) + 1};
+}
+
+double flux_fraction_on(const optics::Psf& psf, double x, double y, const Window& w) {
+  if (w.empty()) return 0.0;
+  return psf.integrate({w.x0 - 0.5 - x, w.x1() - 0.5 - x, w.y0 - 0.5 - y, w.y1() - 0.5 - y});
+}
+
 void add_star(ImageD& img, const optics::Psf& psf, double x, double y, double electrons,
               const optics::PixelAperture& ap, double r) {
   if (electrons == 0) return;
-  const Window star{int(std::floor(x - r)), int(std::floor(y - r)), 0, 0};
-  const Window sw{star.x0, star.y0, int(std::ceil(x + r)) - star.x0 + 1, int(std::ceil(y + r)) - star.y0 + 1};
-  const Window w = sw.intersect(img.window());
+  const Window w = star_window(x, y, r, img.window());
   if (w.empty()) return;
   std::vector<double> buf(w.pixels());
   psf.integrate_grid(x, y, ap, w.x0, w.y0, w.width, w.height, buf.data());
@@ -58,9 +88,48 @@ Scene::Scene(const scene::Scenario& s) : s_(s), camera_(s.camera_model()), detec
     in.electrons = st.electrons ? *st.electrons
                                 : optics::Photometry(s.photometry).electrons(*st.magnitude, s.exposure_s);
     in.psf = scene::build_psf(st.psf ? *st.psf : s.psf, in.field_x_deg, in.field_y_deg);
-    in.window_radius_px = window_radius_px(*in.psf, s.render);
+    const WindowSize ws = window_size(*in.psf, s.render);
+    in.window_radius_px = ws.radius_px;
+    in.window_capped = ws.capped;
+    const Window frame = detector_.frame();
+    in.in_frame = in.x_px >= -0.5 && in.x_px < frame.width - 0.5 && in.y_px >= -0.5 && in.y_px < frame.height - 0.5;
+    const Window w = star_window(in.x_px, in.y_px, in.window_radius_px, frame);
+    // Memory of the star's window image (add_star's buffer), checked before rendering.
+    const std::string where = st.where.empty() ? s.file : st.where;
+    check_memory(8.0 * double(w.pixels()), where + ": star " + std::to_string(in.id), "its render window");
+    in.flux_in_frame_e = in.electrons * std::clamp(flux_fraction_on(*in.psf, in.x_px, in.y_px, w), 0.0, 1.0);
+    note_flux(in, where);
     stars_.push_back(std::move(in));
   }
+}
+
+void Scene::note_flux(const StarInstance& in, const std::string& where) {
+  if (in.electrons <= 0) return;
+  const double kept = in.flux_in_frame_e / in.electrons, slack = 2.0 * s_.render.flux_eps + 1e-12;
+  if (1.0 - kept <= slack) return;
+  std::ostringstream os;
+  os << std::setprecision(4) << where << ": star " << in.id << " at pixel (" << in.x_px << ", " << in.y_px << ")";
+  const Window frame = detector_.frame();
+  if (kept == 0) {
+    os << (in.in_frame ? " is" : " is outside the " + std::to_string(frame.width) + " x " +
+                                     std::to_string(frame.height) + " frame:")
+       << " nothing of it is rendered";
+  } else {
+    // Split the loss: outside the window (its radius cap), then off the frame edge.
+    const Window whole = star_window(in.x_px, in.y_px, in.window_radius_px,
+                                     {-(1 << 29), -(1 << 29), 1 << 30, 1 << 30});  // unbounded (positions are within 1e7 px)
+    const double in_window = std::clamp(flux_fraction_on(*in.psf, in.x_px, in.y_px, whole), 0.0, 1.0);
+    os << ": " << 100.0 * (1.0 - kept) << "% of its flux is not rendered (";
+    if (1.0 - in_window > slack) {
+      os << 100.0 * (1.0 - in_window) << "% outside its " << in.window_radius_px << " px window, ";
+      os << (in.window_capped ? "render.max_radius_px" : "the PSF model's radius");
+      if (in_window - kept > slack) os << "; ";
+    }
+    if (in_window - kept > slack) os << 100.0 * (in_window - kept) << "% off the frame edge";
+    os << ")";
+  }
+  os << "; the truth table records flux_in_frame_e";
+  warnings_.push_back(os.str());
 }
 
 ImageD Scene::expected_electrons(const Window& w) const {

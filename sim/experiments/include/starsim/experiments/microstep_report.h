@@ -23,6 +23,8 @@
 #include <nlohmann/json.hpp>
 
 #include "starsim/analysis/compensation_json.h"
+#include "starsim/core/monitor.h"
+#include "starsim/io/output_dir.h"
 #include "starsim/experiments/microstep_study.h"
 
 namespace starsim::experiments {
@@ -38,11 +40,17 @@ const SeedRow& seed_table1(int row);  // 0: 0 deg, 1: 8 deg, 2: 45 deg trajector
 // Provenance stored in every model file: centroider settings and the scenario.
 analysis::Provenance model_provenance(const MicrostepScenario& s);
 
-// Writes every output file and returns the Markdown report.
-std::string write_microstep_report(const MicrostepResults& r, const std::string& out_dir);
+// Writes every output file into `out` (not committed) and returns the Markdown report.
+std::string write_microstep_files(const MicrostepResults& r, io::OutputDir& out);
+// The same into a folder (io::OutputDir: replaced as a whole on success).
+std::string write_microstep_report(const MicrostepResults& r, const std::string& out_dir, bool force = false);
 
-// compute_microstep + write_microstep_report.
-std::string run_microstep(const MicrostepScenario& s, const std::string& out_dir);
+struct MicrostepOptions {
+  bool force = false;  // replace a non-empty folder that is not a starsim run
+  Monitor monitor;     // warnings, progress per turntable position, timings (note)
+};
+// Locks out_dir, runs compute_microstep, writes the files, commits.
+std::string run_microstep(const MicrostepScenario& s, const std::string& out_dir, const MicrostepOptions& options = {});
 
 // The Markdown report alone (no files).
 std::string microstep_markdown(const MicrostepResults& r);

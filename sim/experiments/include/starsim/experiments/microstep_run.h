@@ -34,6 +34,7 @@
 // All frames of a run must have the same size.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -96,8 +97,15 @@ class FrameMeasurer {
   std::unique_ptr<analysis::Centroider> fixed_;  // null for ThresholdRule::KSigma
 };
 
+// Called once per measured turntable position (from any thread).
+using PositionTick = std::function<void()>;
+
 // Renders the run's frames in memory and measures them.
-MeasuredRun simulate_run(const MicrostepScenario& s, const RunSpec& run);
+MeasuredRun simulate_run(const MicrostepScenario& s, const RunSpec& run, const PositionTick& tick = {});
+
+// Fraction of the star's flux that its rendered window holds at the run's
+// first position (the run window and render.max_radius_px both cut it).
+double run_flux_kept(const MicrostepScenario& s, const RunSpec& run);
 
 // The frames of one position as the simulator renders them (frames_per_position
 // images on run_window), for writing to disk and for tests.
@@ -117,6 +125,6 @@ MeasuredRun measure_run_from_disk(const MicrostepScenario& s, const RunSpec& run
                                   const std::filesystem::path& csv);
 
 // run.frames_csv empty: simulate_run, else measure_run_from_disk.
-MeasuredRun measure_run(const MicrostepScenario& s, const RunSpec& run);
+MeasuredRun measure_run(const MicrostepScenario& s, const RunSpec& run, const PositionTick& tick = {});
 
 }  // namespace starsim::experiments

@@ -42,6 +42,7 @@ struct MicrostepParams {
   double turntable_error_arcsec = 0.25;  // Hu 2017: 0.251" / 0.248" per axis
   int window_px = 32;                    // square frame window (full-frame pixels)
   double electrons = 0.0;                // photo-electrons per exposure (ff = 1 grid)
+  std::string brightness_key;            // the key that set it: "microstep.electrons" | "microstep.magnitude"
   ImageKind image = ImageKind::Dn;
 };
 

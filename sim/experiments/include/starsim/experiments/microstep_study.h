@@ -25,6 +25,7 @@
 
 #include "starsim/analysis/compensation.h"
 #include "starsim/analysis/compensation_metrics.h"
+#include "starsim/core/monitor.h"
 #include "starsim/experiments/microstep_run.h"
 
 namespace starsim::experiments {
@@ -78,7 +79,10 @@ struct MicrostepResults {
 
 // Measures every run, fits, evaluates. InputError naming the scenario key on
 // a fit the data cannot support (too few positions for the order, ...).
-MicrostepResults compute_microstep(const MicrostepScenario& s);
+// Measures every run (in parallel), fits and evaluates. The monitor gets a
+// warning per run whose star image is cut by its window, and progress in
+// turntable positions; seconds_* are for the monitor only, never written.
+MicrostepResults compute_microstep(const MicrostepScenario& s, const Monitor& monitor = {});
 
 // Display name of a method ("polynomial (seed, order 7)", ...).
 std::string method_label(const std::string& method, const CompensationSettings& c);

@@ -38,6 +38,8 @@ class CsvTable {
   double number_or_nan(std::size_t row, std::size_t col) const;
   // Integer cell (no fraction); InputError otherwise.
   long long integer(std::size_t row, std::size_t col) const;
+  // Integer cell in [lo, hi]; InputError "file:line: column 'c': v is outside lo..hi".
+  long long integer_in(std::size_t row, std::size_t col, long long lo, long long hi) const;
   // A whole numeric column by name.
   std::vector<double> numbers(std::string_view name) const;
   // Source line number (1-based) of a data row, for messages.
@@ -50,7 +52,8 @@ class CsvTable {
   std::vector<std::size_t> lines_;
 };
 
-// Reads and parses a CSV file; InputError naming the file if it is missing.
+// Reads and parses a CSV file; InputError naming the file if it is missing,
+// not a regular file, or larger than kMaxCsvBytes (core/limits.h).
 CsvTable read_csv(const std::filesystem::path& path);
 
 // A CSV field, quoted if it contains a comma, quote, '#' at the start,

@@ -13,7 +13,7 @@
 // | seed            | -      | absent  | SEED         | starsim:seed              |
 // | frame           | -      | absent  | FRAME        | starsim:frame             |
 // | scenario        | TOML   | ""      | HISTORY SCN  | starsim:scenario          |
-// | date_utc        | ISO    | now     | DATE         | starsim:date              |
+// | date_utc        | ISO    | none    | DATE         | starsim:date              |
 // | extras[k]       | -      | -       | HIERARCH STARSIM k | starsim:extra:k     |
 // Every writer also records the pixel convention (PIXCONV / starsim:convention)
 // and the program (CREATOR / starsim:creator).
@@ -47,7 +47,7 @@ struct FrameMeta {
   std::optional<std::uint64_t> seed;    // simulation seed
   std::optional<std::int64_t> frame;    // frame index within the run
   std::string scenario;                 // full scenario TOML text
-  std::string date_utc;                 // "YYYY-MM-DDThh:mm:ss"; empty: writer uses now
+  std::string date_utc;                 // "YYYY-MM-DDThh:mm:ss"; empty: SOURCE_DATE_EPOCH if set, else no date
   std::map<std::string, std::string> extras;  // free key/value provenance
   bool operator==(const FrameMeta&) const = default;
 };

@@ -1,20 +1,48 @@
 #pragma once
-// Atomic output. Every file starsim writes goes to a hidden temporary name in
-// the destination folder and is renamed into place only when complete, so a
-// reader never sees a half-written file. OutputDir extends this to a whole
-// run: files are written into a hidden staging folder inside the target and
-// moved into place by commit(); without commit() (an exception unwinds) the
-// staging folder is deleted and the target holds no output of the run.
-// Protection is against errors and crashes of the process (a killed process
-// leaves at most a hidden ".starsim-*" folder or ".*.tmp" file), not against
-// power loss (no fsync).
+// Atomic output.
 //
-// All failures are starsim::InputError with a one-line "path: reason" message.
+// Files: write_atomic() writes a file under a hidden temporary name next to
+// its target and renames it into place only when it is complete; every byte
+// goes through checked write(2) calls, so a full disk or a file-size limit
+// is an OutputError naming the file (never a silently truncated file).
+//
+// Run folders: OutputDir stages a whole run in a hidden sibling folder
+// ".NAME.starsim-staging-XXXXXX" next to the target and commit() puts it in
+// place in one step: an atomic exchange of the two folders (renameat2
+// RENAME_EXCHANGE), after which the previous run is deleted. At every
+// moment the target holds exactly one complete run, the old one or the new
+// one, never a mix. Rules:
+//  - The target is locked for the object's lifetime (flock on the hidden
+//    sibling ".NAME.starsim-lock"): a second run into the same folder is an
+//    InputError "in use", and while the lock is held any staging folder left
+//    by a killed run (SIGKILL) is deleted.
+//  - A target that exists and is not empty must be a previous starsim run
+//    (it holds starsim-run.json, the manifest commit() writes), unless
+//    `force`; a symbolic link as the target is refused. Nothing inside the
+//    old folder is opened or followed: it is renamed away and deleted
+//    (symlinks in it are removed, not followed).
+//  - Without commit() (an exception unwinds) the staging folder and the
+//    lock are removed; parent folders this object created are removed again.
+//  - abandon_all_outputs() does the same for every live OutputDir, for a
+//    signal handler thread (SIGINT/SIGTERM): see interrupt.h.
+// Protection is against errors, signals and kills of the process, not
+// against power loss (no fsync).
+//
+// Errors: InputError for what the user chose (target is a file, in use, not
+// a starsim run), OutputError for what the machine refused (permissions,
+// disk full, file-size limit), both one line "path: reason".
+#include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <span>
+#include <string>
 #include <string_view>
+#include <vector>
 
 namespace starsim::io {
+
+// The manifest every committed run folder holds (file name).
+inline constexpr const char* kRunManifest = "starsim-run.json";
 
 // Calls write(tmp) with a hidden temporary path in target's folder, then
 // renames tmp to target (replacing it). If write throws or the rename fails,
@@ -22,17 +50,21 @@ namespace starsim::io {
 void write_atomic(const std::filesystem::path& target,
                   const std::function<void(const std::filesystem::path& tmp)>& write);
 
-// write_atomic for a text/binary blob.
+// write_atomic for a blob: every byte written and checked (OutputError on a
+// short or failed write, naming `target`).
 void write_text_atomic(const std::filesystem::path& target, std::string_view content);
+void write_bytes_atomic(const std::filesystem::path& target, std::span<const unsigned char> bytes);
+
+struct OutputOptions {
+  bool force = false;   // replace a non-empty folder that is not a starsim run
+  std::string command;  // recorded in the manifest, e.g. "render"
+};
 
 class OutputDir {
  public:
-  // Creates `target` (and parents) if missing and a hidden staging folder in it.
-  explicit OutputDir(std::filesystem::path target);
+  explicit OutputDir(std::filesystem::path target, OutputOptions options = {});
   OutputDir(const OutputDir&) = delete;
   OutputDir& operator=(const OutputDir&) = delete;
-  // Without commit(): removes the staging folder, and the target folder too
-  // if this object created it and it is empty.
   ~OutputDir();
 
   const std::filesystem::path& target() const { return target_; }
@@ -43,17 +75,26 @@ class OutputDir {
   // "..", and must not be absolute (std::invalid_argument otherwise).
   std::filesystem::path path(std::string_view relative) const;
 
-  // Moves every file of the staging folder to the same relative place in the
-  // target (replacing existing files) and removes the staging folder. If a
-  // move fails, the moves already made are undone (replaced files restored)
-  // before the InputError propagates. Callable once.
+  // Writes the manifest and puts the staged run in place of the target
+  // (see above). Callable once.
   void commit();
   bool committed() const { return committed_; }
 
  private:
-  std::filesystem::path target_, staging_;
-  bool created_target_ = false;
+  std::filesystem::path target_, staging_, lock_path_;
+  std::vector<std::filesystem::path> made_parents_;  // created by us, deepest last
+  OutputOptions options_;
+  int lock_fd_ = -1;
   bool committed_ = false;
+  void release() noexcept;
 };
+
+// Removes the staging folders and locks of every live OutputDir (a run being
+// interrupted); the objects must not be used afterwards. Thread-safe; used by
+// the CLI's signal thread right before it exits.
+void abandon_all_outputs() noexcept;
+
+// True if `folder` holds a committed starsim run (a readable manifest).
+bool is_starsim_run(const std::filesystem::path& folder);
 
 }  // namespace starsim::io

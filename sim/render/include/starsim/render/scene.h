@@ -5,6 +5,7 @@
 // (scene, window, seed, frame).
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "starsim/core/image.h"
@@ -16,13 +17,16 @@
 namespace starsim::render {
 
 struct StarInstance {
-  int id = 0;
+  std::int64_t id = 0;
   double x_px = 0, y_px = 0;                   // true position (light centroid), 0-based pixels
   double field_x_deg = 0, field_y_deg = 0;     // direction (camera model)
   double electrons = 0;                        // photo-electrons per exposure, 100% fill factor
   std::optional<double> magnitude;
   optics::PsfPtr psf;
   double window_radius_px = 0;                 // half-size of the star's render window
+  bool window_capped = false;                  // render.max_radius_px holds less than 1 - flux_eps
+  bool in_frame = true;                        // (x_px, y_px) in [-0.5, W - 0.5) x [-0.5, H - 0.5)
+  double flux_in_frame_e = 0;                  // electrons on the frame inside the window (100% fill)
 };
 
 // Adds electrons * (PSF integrated over each pixel's photosensitive area) to
@@ -34,8 +38,21 @@ void add_star(ImageD& img, const optics::Psf& psf, double x_px, double y_px, dou
 // The same with the window half-size given (px).
 void add_star(ImageD& img, const optics::Psf& psf, double x_px, double y_px, double electrons,
               const optics::PixelAperture& aperture, double radius_px);
-// min(psf.radius(flux_eps), max_radius_px)
+// Half-size of a star's render window: the smallest r <= max_radius_px with at
+// most flux_eps of the flux outside the square [-r, r]^2 around the star
+// (psf.radius(flux_eps), grown when the model's radius hint leaves more
+// outside, as for an Airy tail). capped: even max_radius_px leaves more out.
+struct WindowSize {
+  double radius_px = 0;
+  bool capped = false;
+};
+WindowSize window_size(const optics::Psf& psf, const scene::RenderSettings& settings);
 double window_radius_px(const optics::Psf& psf, const scene::RenderSettings& settings);
+// The pixels of the star window of half-size r around (x, y) that lie in
+// `bounds` (empty if none); safe for any finite position.
+Window star_window(double x_px, double y_px, double radius_px, const Window& bounds);
+// Fraction of the PSF's flux on the pixels of `w` (100% fill factor).
+double flux_fraction_on(const optics::Psf& psf, double x_px, double y_px, const Window& w);
 
 class Scene {
  public:
@@ -44,6 +61,9 @@ class Scene {
   const optics::Camera& camera() const { return camera_; }
   const detector::Detector& detector() const { return detector_; }
   const std::vector<StarInstance>& stars() const { return stars_; }
+  // One line per star that is not fully rendered: outside the frame, cut by
+  // the frame edge, or by render.max_radius_px (more than flux_eps lost).
+  const std::vector<std::string>& warnings() const { return warnings_; }
   Window frame() const { return detector_.frame(); }
 
   // Expected photo-electrons per pixel (fill factor applied, before PRNU) on `w`.
@@ -64,6 +84,8 @@ class Scene {
   optics::Camera camera_;
   detector::Detector detector_;
   std::vector<StarInstance> stars_;
+  std::vector<std::string> warnings_;
+  void note_flux(const StarInstance& star, const std::string& where);
 };
 
 }  // namespace starsim::render

@@ -2,7 +2,8 @@
 # starsim set-up on Debian 12. Installs what is missing, builds, and then
 #   main : runs the main job, the micro-step reproduction of the seed's Table 1,
 #          on the embedded default scenario (report in out/microstep/)
-#   test : builds and runs the tests (Release, then an ASan+UBSan build)
+#   test : builds and runs the tests (Release, then an ASan+UBSan build), then
+#          fuzzes the input readers for a bounded time (scripts/fuzz.sh)
 #   build: only installs and builds
 # Usage: bash scripts/dev.sh main|test|build
 set -euo pipefail
@@ -10,7 +11,8 @@ cd "$(dirname "$0")/.."
 
 PACKAGES=(build-essential cmake pkg-config libeigen3-dev libopencv-dev libopenimageio-dev
   openimageio-tools libopenexr-dev libtbb-dev catch2 libcfitsio-dev libtomlplusplus-dev
-  libcli11-dev nlohmann-json3-dev librandom123-dev python3 python3-numpy python3-astropy)
+  libcli11-dev nlohmann-json3-dev librandom123-dev python3 python3-numpy python3-astropy
+  clang libclang-rt-14-dev)
 
 install_missing() {
   local missing=()
@@ -42,14 +44,17 @@ case "$cmd" in
     ./build/sim/cli/starsim microstep --out out/microstep
     ;;
   test)
-    build build
-    ctest --test-dir build --output-on-failure -j"$JOBS"
+    # Tests and benchmarks on explicitly: `main` caches them OFF in the same build folder.
+    build build -DSTARSIM_BUILD_TESTS=ON -DSTARSIM_BUILD_BENCH=ON
+    ctest --test-dir build --output-on-failure --no-tests=error -j"$JOBS"
     # Sanitizer build of the tests (benchmarks off; -O1 -g1 keeps compile and run fast).
     cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" -DSTARSIM_SANITIZE=ON \
-      -DSTARSIM_BUILD_BENCH=OFF >/dev/null
+      -DSTARSIM_BUILD_TESTS=ON -DSTARSIM_BUILD_BENCH=OFF >/dev/null
     cmake --build build-asan -j"$JOBS"
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-      ctest --test-dir build-asan --output-on-failure -j"$JOBS"
+      ctest --test-dir build-asan --output-on-failure --no-tests=error -j"$JOBS"
+    # libFuzzer on the scenario loader and the CSV/JSON readers, 15 s per target.
+    bash scripts/fuzz.sh 15
     ;;
   *) echo "usage: bash scripts/dev.sh main|test|build" >&2; exit 2 ;;
 esac

@@ -84,10 +84,17 @@ for t in "${TARGETS[@]}"; do
     nreg=${#files[@]}
     if ((nreg)); then
       echo "fuzz: $t: replaying $nreg regression input(s) from tests/fuzz/regressions/$t"
-      if ! "$bin" "${COMMON[@]}" -runs=1 "${files[@]}" >"$work/regressions.log" 2>&1; then
-        result="REGRESSION FAILED (log: $work/regressions.log)"
+      : >"$work/regressions.log"
+      bad=()
+      for f in "${files[@]}"; do  # one process per input, so every failing input is named
+        if ! "$bin" "${COMMON[@]}" -runs=1 "$f" >>"$work/regressions.log" 2>&1; then
+          bad+=("$(basename "$f")")
+          echo "fuzz: $t: regression input FAILS: $f" >&2
+        fi
+      done
+      if ((${#bad[@]})); then
+        result="${#bad[@]}/$nreg REGRESSION INPUT(S) FAIL: ${bad[*]} (log: $work/regressions.log)"
         failed=1
-        grep -E 'Running:|ERROR|runtime error|terminate called|PROPERTY|SUMMARY' "$work/regressions.log" | tail -8 >&2 || true
       fi
     fi
   fi

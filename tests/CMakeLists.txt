@@ -9,11 +9,32 @@ function(starsim_add_test name)
   target_link_libraries(${name} PRIVATE starsim_catch_main ${T_LIBS})
   target_compile_definitions(${name} PRIVATE
     STARSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" STARSIM_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES TIMEOUT 600)
+  # --warn NoTests: a ctest entry that matches no Catch2 case fails instead of
+  # passing silently (a ';' in a test name once split it into two such entries).
+  catch_discover_tests(${name} TEST_PREFIX "${name}: " EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600)
 endfunction()
 
 foreach(_m core optics detector io analysis sim experiments)
   add_subdirectory(${_m})
+endforeach()
+
+# The command line on real processes (Debian's /usr/bin/python3 drives it):
+# the corpus of bad inputs, and the output-folder guarantees (SIGKILL, lock,
+# signals, reproducibility, progress, write errors, --force).
+if(STARSIM_SANITIZE)
+  set(_limit 10)  # sanitizer start-up and checks: the 1 s limit applies to the Release build
+else()
+  set(_limit 1)
+endif()
+add_test(NAME "cli: bad inputs exit 2 with one line naming file and key, write nothing, under ${_limit} s"
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_inputs.py $<TARGET_FILE:starsim_cli>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_inputs.toml ${CMAKE_CURRENT_BINARY_DIR}/cli-work/bad
+                 --time-limit ${_limit})
+foreach(_t kill lock signals reproducible progress write-error force)
+  add_test(NAME "cli: output folders: ${_t}"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/output_folders.py $<TARGET_FILE:starsim_cli>
+                   ${CMAKE_CURRENT_BINARY_DIR}/cli-work/${_t} ${_t})
+  set_tests_properties("cli: output folders: ${_t}" PROPERTIES TIMEOUT 900)
 endforeach()
 
 # The installed CMake package works for a downstream project (skipped in

@@ -28,8 +28,9 @@ void IntegrationParams::validate() const {
   require(constant == "zero_mean" || constant == "calibration", "constant",
           "must be \"zero_mean\" or \"calibration\", got \"" + constant + "\"");
   require(std::isfinite(step_px), "step_px", "must be finite");
-  require(table_size >= 16 && table_size <= (1 << 20), "table_size",
-          "must be in 16..1048576, got " + std::to_string(table_size));
+  // 65536 cells: far finer than any fit resolves, and a model loads in < 0.1 s.
+  require(table_size >= 16 && table_size <= (1 << 16), "table_size",
+          "must be in 16..65536, got " + std::to_string(table_size));
 }
 
 IntegratedModel::IntegratedModel(std::shared_ptr<const SeriesModel> step_model, double step_px,

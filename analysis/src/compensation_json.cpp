@@ -259,7 +259,11 @@ void save_json_file(const std::string& path, const json& j) {
 }
 
 json load_json_file(const std::string& path) {
-  const std::string text = read_text_file(path, kMaxJsonBytes, "model JSON");
+  return parse_json_text(read_text_file(path, kMaxJsonBytes, "model JSON"), path);
+}
+
+json parse_json_text(std::string_view text, const std::string& path) {
+  check_json_nesting(text, path);
   try {
     return json::parse(text);
   } catch (const json::parse_error& e) {

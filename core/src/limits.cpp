@@ -127,6 +127,25 @@ void require_regular_file(const std::filesystem::path& path, std::string_view wh
   if (!S_ISREG(st.st_mode)) fail(path, what, kind_of(st.st_mode));
 }
 
+void check_json_nesting(std::string_view text, const std::string& where) {
+  std::size_t depth = 0;
+  bool in_string = false, escaped = false;
+  for (const char c : text) {
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonDepth)
+        throw InputError(where + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+}
+
 std::string read_text_file(const std::filesystem::path& path, std::size_t max_bytes, std::string_view what) {
   require_regular_file(path, what);
   // O_NONBLOCK: if the path was swapped for a FIFO after stat(), open() does not wait.

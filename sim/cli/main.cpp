@@ -220,7 +220,11 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "starsim: error: " << one_line(e.what()) << " (starsim --help)\n";
+    std::string msg = one_line(e.what());
+    const std::string first = argc > 1 ? argv[1] : "";
+    if (!first.empty() && first[0] != '-' && first != "render" && first != "microstep" && first != "compensate")
+      msg = "unknown command '" + first + "' (commands: render, microstep, compensate)";  // e.g. "starsim rendr"
+    std::cerr << "starsim: error: " << msg << " (starsim --help)\n";
     return 2;
   }
 

@@ -193,3 +193,22 @@ TEST_CASE("loading rejects unknown methods, missing fields and inconsistent file
   std::remove(path.c_str());
   CHECK_THROWS_AS(load_json_file(path), starsim::InputError);
 }
+
+// Fuzz regressions (tests/fuzz/regressions/fuzz_json): these inputs once
+// overflowed the stack or took seconds to load.
+TEST_CASE("JSON nested deeper than 64 levels is refused before it is parsed", "[compensation][json]") {
+  const std::string deep = "{\"centroider\": " + std::string(20000, '[') + std::string(20000, ']') + "}";
+  CHECK_THROWS_WITH(parse_json_text(deep, "m.json"), Catch::Matchers::Contains("m.json") &&
+                                                         Catch::Matchers::Contains("nested deeper than 64"));
+  // Brackets inside strings do not count; 64 levels are fine.
+  CHECK_NOTHROW(parse_json_text("{\"a\": \"[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[\"}", "m.json"));
+  CHECK_NOTHROW(parse_json_text(std::string(64, '[') + std::string(64, ']'), "m.json"));
+}
+
+TEST_CASE("An integrated model's table_size above 65536 is refused", "[compensation][json]") {
+  IntegrationParams p;
+  p.table_size = 1 << 16;
+  CHECK_NOTHROW(p.validate());
+  p.table_size = (1 << 16) + 1;
+  CHECK_THROWS_AS(p.validate(), ParamError);
+}

@@ -7,13 +7,9 @@
 // or hang is a finding.
 //
 // Round trip: writing the table back with io::csv_field (header, then rows)
-// and parsing that must give the same columns and cells. Two known gaps of
-// csv_field are worked around in write_row() below (tests/fuzz/README.md,
-// "Known findings"), so that fuzzing goes on past them:
-//  - a row whose only field is empty: csv_field("") is "", the line is blank
-//    and the reader skips it; written here as "".
-//  - a first header field starting with a UTF-8 BOM: csv_field leaves it
-//    unquoted, the reader strips it as the file's BOM; quoted here.
+// and parsing that must give the same columns and cells (regressions/fuzz_csv
+// holds the two inputs that once broke it: a one-column row with an empty
+// value, and a header field starting with a UTF-8 BOM).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -26,14 +22,11 @@
 
 namespace {
 
-std::string write_row(const std::vector<std::string>& fields, bool first_line) {
-  if (fields.size() == 1 && fields[0].empty()) return "\"\"\n";
+std::string write_row(const std::vector<std::string>& fields) {
   std::string out;
   for (std::size_t i = 0; i < fields.size(); ++i) {
     if (i) out += ',';
-    const std::string f = starsim::io::csv_field(fields[i]);
-    if (first_line && i == 0 && f.rfind("\xEF\xBB\xBF", 0) == 0) out += '"' + f + '"';  // no quote inside: unquoted
-    else out += f;
+    out += starsim::io::csv_field(fields[i]);
   }
   return out + '\n';
 }
@@ -91,11 +84,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
 
   // Round trip through csv_field.
-  std::string again = write_row(t.columns(), true);
+  std::string again = write_row(t.columns());
   for (std::size_t r = 0; r < t.rows(); ++r) {
     std::vector<std::string> row;
     for (std::size_t c = 0; c < cols; ++c) row.push_back(t.text(r, c));
-    again += write_row(row, false);
+    again += write_row(row);
   }
   CsvTable u;
   try {

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <cstring>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -132,14 +133,15 @@ void fuzz_set(const json& j) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   json j;
   try {
-    j = json::parse(data, data + size);
-  } catch (const json::exception& e) {
+    // The readers' own entry point: depth-checked before nlohmann parses it.
+    j = an::parse_json_text(std::string_view(reinterpret_cast<const char*>(data), size), "fuzz.json");
+  } catch (const starsim::InputError& e) {
     starsim_fuzz::note(e.what());
     return 0;
   }
   // Each file goes down one path (a model file through model_from_json, all
   // others through correction_set_from_json), so a costly model (an
-  // integrated table of 2^20 cells) is built twice per input, not four times.
+  // integrated table of 2^16 cells) is built twice per input, not four times.
   const bool model_file = j.is_object() && j.contains("format") && j["format"] == "starsim.compensation_model";
   if (model_file) {
     fuzz_model(j);

@@ -151,15 +151,17 @@ TEST_CASE("OutputDir refuses a non-empty folder that is not a starsim run unless
   CHECK(is_starsim_run(empty));
 }
 
-TEST_CASE("A second OutputDir on a folder in use is an InputError; the lock goes with the first") {
+TEST_CASE("A second OutputDir on a folder in use is an InputError, and the lock goes with the first") {
   const auto dir = iotest::fresh_dir("outdir_lock") / "run";
   {
     OutputDir first(dir);
     CHECK_THAT(input_error([&] { OutputDir second(dir); }), Contains("run") && Contains("in use"));
     CHECK(fs::exists(first.staging()));  // the refused second run removed nothing of the first
   }
-  OutputDir third(dir);
-  third.commit();
+  {
+    OutputDir third(dir);
+    third.commit();
+  }
   CHECK(siblings(dir) == std::vector<std::string>{"run"});
 }
 

@@ -41,13 +41,15 @@ std::string slurp(const fs::path& p) {
 
 }  // namespace
 
-TEST_CASE("truth CSV parses back to exactly the rows written; the first line states the convention") {
+TEST_CASE("truth CSV is a plain table (one header row, no comment lines) that parses back to the rows written") {
   const auto dir = iotest::fresh_dir("truth_csv");
-  const auto rows = sample_rows();
+  auto rows = sample_rows();
+  rows[0].in_frame = false;
+  rows[0].flux_in_frame_e = 0.25;
   write_truth_csv(dir / "truth.csv", rows);
   const std::string text = slurp(dir / "truth.csv");
-  CHECK_THAT(text, StartsWith(std::string("# convention: ") + kPixelConvention + "\n"));
-  CHECK_THAT(text, Contains("\nframe,star_id,x_px,y_px,flux_e,magnitude,field_x_deg,field_y_deg\n"));
+  CHECK_THAT(text, StartsWith("frame,star_id,x_px,y_px,flux_e,magnitude,field_x_deg,field_y_deg,in_frame,flux_in_frame_e\n"));
+  CHECK(text.find('#') == std::string::npos);
   CHECK_THAT(text, Contains(",2047.25,1e-300,,8,"));  // NaN magnitude is an empty field
   check_same(read_truth_csv(dir / "truth.csv"), rows);
 }
@@ -135,14 +137,36 @@ TEST_CASE("CSV reader errors name the source and line: wrong field count, unterm
   CHECK_THAT(input_error([&] { t.column("y"); }), Contains("no column 'y'") && Contains("x, name"));
 }
 
-TEST_CASE("CSV field quoting round-trips through the reader") {
-  const std::vector<std::string> values = {"plain", "a,b", "say \"x\"", " padded ", "#not a comment", "two\nlines", ""};
-  std::string text = "v\n";
+TEST_CASE("csv_field output reads back as the same cells, empty values and a leading BOM included") {
+  const std::vector<std::string> values = {"plain", "a,b",          "say \"x\"", " padded ", "#not a comment",
+                                           "two\nlines", "", "\xEF\xBB\xBFbom", ""};
+  // One column: an empty value must not become a blank (skipped) line. The
+  // header is a BOM-led name too: the reader strips only the file's own BOM.
+  std::string text = csv_field("\xEF\xBB\xBFv") + "\n";
   for (const auto& v : values) text += csv_field(v) + "\n";
-  // An empty value makes an empty line, which the reader skips; compare the rest.
   const CsvTable t = CsvTable::parse(text, "f.csv");
-  REQUIRE(t.rows() == values.size() - 1);
-  for (std::size_t i = 0; i + 1 < values.size(); ++i) CHECK(t.text(i, 0) == values[i]);
+  CHECK(t.columns() == std::vector<std::string>{"\xEF\xBB\xBFv"});
+  REQUIRE(t.rows() == values.size());
+  for (std::size_t i = 0; i < values.size(); ++i) CHECK(t.text(i, 0) == values[i]);
+}
+
+// (Its time is checked by the fuzz regression replay, scripts/fuzz.sh, not here.)
+TEST_CASE("A CSV header of 20000 columns parses and a repeated name among them is found") {
+  std::string header, row;
+  for (int i = 0; i < 20000; ++i) {
+    header += (i ? "," : "") + std::string("c") + std::to_string(i);
+    row += i ? ",1" : "1";
+  }
+  const CsvTable t = CsvTable::parse(header + "\n" + row + "\n", "wide.csv");
+  CHECK(t.columns().size() == 20000);
+  CHECK_THAT(input_error([&] { CsvTable::parse(header + ",c17\n", "wide.csv"); }), Contains("repeats column 'c17'"));
+}
+
+TEST_CASE("A number with two signs is not a number") {
+  const CsvTable t = CsvTable::parse("x\n+-1.5\n+1.5\n-1.5\n", "s.csv");
+  CHECK_THAT(input_error([&] { t.number(0, 0); }), Contains("s.csv:2") && Contains("not a number"));
+  CHECK(t.number(1, 0) == 1.5);
+  CHECK(t.number(2, 0) == -1.5);
 }
 
 TEST_CASE("read_csv of a missing file is an InputError naming it") {

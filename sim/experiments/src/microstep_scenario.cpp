@@ -74,7 +74,11 @@ MicrostepParams load_microstep(const ParamTable& t, const scene::Scenario& base)
   if (!e && !mag) t.fail("electrons", "the star needs electrons (per exposure) or magnitude");
   if (e) {
     if (!(*e > 0.0 && *e <= scene::kMaxElectrons))
-      t.fail("electrons", "must be in (0, 1e+15] e- per exposure, got " + std::to_string(*e));
+      t.fail("electrons", "must be in (0, 1e+15] e- per exposure, got " + [&] {
+               std::ostringstream os;
+               os << *e;
+               return os.str();
+             }());
     m.electrons = *e;
     m.brightness_key = "microstep.electrons";
   } else {
@@ -100,6 +104,17 @@ RunSpec load_run(const ParamTable& t, int index, const scene::Scenario& base, co
   if (std::abs(r.tilt_deg) >= 80.0) t.fail("tilt_deg", "must be within +-80 deg");
   r.direction_deg = t.get_double("direction_deg", r.direction_deg);
   if (std::abs(r.direction_deg) > 360.0) t.fail("direction_deg", "must be within +-360 deg");
+  {
+    const double d = r.direction_deg * M_PI / 180.0;
+    const optics::PixelPosition p = base.camera_model().project(r.tilt_deg * std::cos(d), r.tilt_deg * std::sin(d));
+    const auto& sensor = base.detector.sensor;
+    if (!(p.x_px >= 0 && p.x_px <= sensor.width_px - 1 && p.y_px >= 0 && p.y_px <= sensor.height_px - 1)) {
+      std::ostringstream os;
+      os << "puts the run's start at pixel (" << p.x_px << ", " << p.y_px << "), outside the " << sensor.width_px
+         << " x " << sensor.height_px << " frame";
+      t.fail(t.has("tilt_deg") ? "tilt_deg" : "direction_deg", os.str());
+    }
+  }
   r.start_ux = opt_unit(t, "start_ux");
   r.start_uy = opt_unit(t, "start_uy");
   r.psf_sigma_px = t.opt_double("psf_sigma_px");

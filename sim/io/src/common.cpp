@@ -35,8 +35,9 @@ std::string_view trim(std::string_view s) {
 template <class T>
 bool parse_whole(std::string_view s, T& out) {
   s = trim(s);
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  if (s.empty()) return false;
+  const bool plus = !s.empty() && s.front() == '+';
+  if (plus) s.remove_prefix(1);
+  if (s.empty() || (plus && (s.front() == '-' || s.front() == '+'))) return false;  // "+-1.5" is not a number
   const auto r = std::from_chars(s.data(), s.data() + s.size(), out);
   return r.ec == std::errc() && r.ptr == s.data() + s.size();
 }

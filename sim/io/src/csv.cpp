@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "common.h"
@@ -92,10 +93,10 @@ CsvTable CsvTable::parse(std::string_view text, std::string source) {
       }
     }
     if (!have_header) {
+      std::set<std::string_view> seen;
       for (std::size_t i = 0; i < fields.size(); ++i) {
         if (fields[i].empty()) fail(record_line, "header column " + std::to_string(i + 1) + " has no name");
-        for (std::size_t j = 0; j < i; ++j)
-          if (fields[j] == fields[i]) fail(record_line, "header repeats column '" + fields[i] + "'");
+        if (!seen.insert(fields[i]).second) fail(record_line, "header repeats column '" + fields[i] + "'");
       }
       t.columns_ = std::move(fields);
       have_header = true;
@@ -165,7 +166,10 @@ CsvTable read_csv(const fs::path& path) {
 }
 
 std::string csv_field(std::string_view s) {
-  const bool quote = s.find_first_of(",\"\r\n") != std::string_view::npos || (!s.empty() && s.front() == '#') ||
+  // Quoted too: an empty field (a one-column row would read as a blank line)
+  // and a leading UTF-8 BOM (the reader strips one at the start of the text).
+  const bool quote = s.empty() || s.substr(0, 3) == "\xEF\xBB\xBF" ||
+                     s.find_first_of(",\"\r\n") != std::string_view::npos || (!s.empty() && s.front() == '#') ||
                      (!s.empty() && (s.front() == ' ' || s.back() == ' ' || s.front() == '\t' || s.back() == '\t'));
   if (!quote) return std::string(s);
   std::string out = "\"";

@@ -88,6 +88,13 @@ void write_exr(const fs::path& path, const ImageF& image, const FrameMeta& meta,
   spec.alpha_channel = -1;
   spec.attribute("compression", "zip");
   add_attributes(spec, meta);
+  // OIIO stamps EXR capDate with the current time unless DateTime is given:
+  // the file's date (SOURCE_DATE_EPOCH or the caller's), or empty, never the clock.
+  std::string date = detail::file_date(meta);
+  for (char& c : date)
+    if (c == '-') c = ':';
+    else if (c == 'T') c = ' ';
+  spec.attribute("DateTime", date);
   for (const auto& c : extra)
     if (!c.unit.empty()) spec.attribute("starsim:unit:" + c.name, c.unit);
 

@@ -92,6 +92,7 @@ std::vector<TruthRow> read_truth_csv(const fs::path& path) {
 
 std::vector<TruthRow> read_truth_json(const fs::path& path) {
   const std::string text = read_text_file(path, kMaxJsonBytes, "truth table");
+  check_json_nesting(text, path.string());
   json j;
   try {
     j = json::parse(text);

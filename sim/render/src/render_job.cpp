@@ -1,7 +1,9 @@
 #include "starsim/render/render_job.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <sstream>
 
@@ -40,6 +42,7 @@ std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt
   const std::uint64_t seed = opt.seed.value_or(scenario.seed);
 
   const Scene scene(scenario);  // validates and builds everything before any file is written
+  io::OutputDir out(opt.out_dir, {opt.force, "render"});  // locked and checked before the work
   for (const auto& w : scene.warnings()) opt.monitor.warning(w);
   const auto& det = scene.detector().params();
 
@@ -62,9 +65,9 @@ std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt
                         convert<float>(scene.detector().mean_electrons(expected, scenario.exposure_s, seed, &patterns)),
                         "electron"});
 
-  io::OutputDir out(opt.out_dir, {opt.force, "render"});
   std::vector<io::TruthRow> truth;
   opt.monitor.progress("frames", 0, std::uint64_t(frames));
+  const auto t0 = std::chrono::steady_clock::now();
   for (int f = 0; f < frames; ++f) {
     const ImageF dn = scene.detector().expose(expected, scenario.exposure_s, seed, std::uint32_t(f), &patterns);
     meta.frame = f;
@@ -83,6 +86,11 @@ std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt
   io::write_truth_json(out.path("truth.json"), truth);
   io::write_text_atomic(out.path("scenario.toml"), scenario.text);
   out.commit();
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::ostringstream note;
+  note << "rendered and wrote " << frames << " frame(s) in " << std::setprecision(3) << secs << " s ("
+       << (secs > 0 ? frames / secs : 0.0) << " frames/s)";
+  opt.monitor.note(note.str());
 
   std::ostringstream os;
   os << "starsim render: " << frames << " frame(s) of " << full.width << " x " << full.height << " px, "

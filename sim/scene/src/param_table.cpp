@@ -71,7 +71,24 @@ std::string ParamTable::where(const std::string& key) const {
 }
 
 void ParamTable::fail(const std::string& key, const std::string& reason) const {
-  throw InputError(where(key) + ": key '" + qualified(key) + "': " + reason);
+  // A misspelt key in this table is often why a value is missing or wrong:
+  // name it now (check_unused() would only run after this error).
+  std::string hint;
+  const auto it = ctx_->known.find(tbl_);
+  for (auto&& [k, v] : *tbl_) {
+    if (ctx_->used.count(&v) || !hint.empty()) continue;
+    const std::string name(k.str());
+    if (it != ctx_->known.end() && it->second.count(name)) continue;
+    std::vector<std::string> cands{key};
+    if (it != ctx_->known.end()) cands.insert(cands.end(), it->second.begin(), it->second.end());
+    for (const auto& c : cands)
+      if (!tbl_->contains(c) && edit_distance(name, c) <= 2) {
+        hint = " (line " + std::to_string(k.source().begin.line) + " has the unknown key '" + name +
+               "': did you mean '" + c + "'?)";
+        break;
+      }
+  }
+  throw InputError(where(key) + ": key '" + qualified(key) + "': " + reason + hint);
 }
 
 const toml::node* ParamTable::lookup(const std::string& key) const {

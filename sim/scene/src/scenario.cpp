@@ -161,14 +161,16 @@ void load_blur(const ParamTable& t, const optics::AiryParams& optics_for_n, opti
 }
 
 // A PSF table must be buildable in reasonable time and memory (checked
-// before it is built): at most kMaxTableEvaluations profile evaluations.
-constexpr double kMaxTableEvaluations = 4e9;
+// before it is built): at most kMaxTableEvaluations profile evaluations
+// (measured: about 1.6e7 per second, so at most about a minute; a 2000 px
+// defocus blur of a 1 px Gaussian core needs 2.6e8).
+constexpr double kMaxTableEvaluations = 1e9;
 void check_table_cost(const ParamTable& t, const optics::TableCost& c, const std::string& key) {
   if (c.evaluations > kMaxTableEvaluations) {
     std::ostringstream os;
     os << "the PSF profile table would take about " << std::setprecision(2) << c.evaluations
-       << " profile evaluations (more than " << kMaxTableEvaluations
-       << "): reduce it, or coarsen psf.quadrature (order, subdivisions, table_samples_per_scale)";
+       << " profile evaluations (at most " << kMaxTableEvaluations
+       << ", about a minute): reduce it, or coarsen psf.quadrature (order, subdivisions, table_samples_per_scale)";
     t.fail(key, os.str());
   }
   if (const std::string m = memory_excess(c.bytes(), "the PSF profile table"); !m.empty()) t.fail(key, m);

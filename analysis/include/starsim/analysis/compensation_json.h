@@ -19,6 +19,7 @@
 #include "starsim/analysis/compensation.h"
 
 #include <nlohmann/json.hpp>
+#include <string_view>
 
 #include <string>
 
@@ -50,5 +51,8 @@ LoadedSet correction_set_from_json(const nlohmann::json& j);
 // Files: pretty-printed JSON. Read errors throw starsim::InputError naming the file.
 void save_json_file(const std::string& path, const nlohmann::json& j);
 nlohmann::json load_json_file(const std::string& path);
+// Parses JSON text (at most kMaxJsonDepth levels deep, core/limits.h);
+// InputError "source: reason" on malformed or too deeply nested text.
+nlohmann::json parse_json_text(std::string_view text, const std::string& source);
 
 }  // namespace starsim::analysis

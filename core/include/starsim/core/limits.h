@@ -37,6 +37,14 @@ inline constexpr std::size_t kMaxJsonBytes = 256u << 20;      // 256 MiB
 // than max_bytes.
 std::string read_text_file(const std::filesystem::path& path, std::size_t max_bytes, std::string_view what);
 
+// JSON documents deeper than this are refused before they are parsed: the
+// JSON library copies and prints nested values recursively, so a few hundred
+// KB of "[[[[..." would overflow the stack.
+inline constexpr std::size_t kMaxJsonDepth = 64;
+// InputError "<where>: JSON nested deeper than kMaxJsonDepth levels" if the
+// text's arrays/objects (outside strings) nest deeper than kMaxJsonDepth.
+void check_json_nesting(std::string_view text, const std::string& where);
+
 // InputError unless `path` is an existing regular file (a frame, a table);
 // does not open it.
 void require_regular_file(const std::filesystem::path& path, std::string_view what);

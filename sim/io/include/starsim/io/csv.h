@@ -56,8 +56,8 @@ class CsvTable {
 // not a regular file, or larger than kMaxCsvBytes (core/limits.h).
 CsvTable read_csv(const std::filesystem::path& path);
 
-// A CSV field, quoted if it contains a comma, quote, '#' at the start,
-// surrounding blanks or a line break.
+// A CSV field, quoted if it is empty or contains a comma, quote, '#' at the
+// start, surrounding blanks, a line break or a leading UTF-8 BOM.
 std::string csv_field(std::string_view s);
 
 }  // namespace starsim::io

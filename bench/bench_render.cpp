@@ -21,7 +21,7 @@
 //   gain_e_per_dn           e-/DN     5
 //   bias_dn                 DN        100
 //   adc_bits                bit       12       0 .. 4095
-//   photometry              -         physics.md section 6 defaults (m = 6 -> 990.5 e-)
+//   photometry              -         docs/physics.md section 6 defaults (m = 6 -> 990.5 e-)
 //
 // The reference is what a straightforward program does: an expected-electrons
 // image from per-pixel erf differences (4 std::erf per pixel), then one pass
@@ -117,11 +117,11 @@ struct Physics {
   double gain_e_per_dn = 5.0;
   double bias_dn = 100.0;
   int adc_bits = 12;
-  // Photometry (physics.md section 6): F0, D, tau, QE.
+  // Photometry (docs/physics.md section 6): F0, D, tau, QE.
   double zero_point = 8.8e9, aperture_m = 0.03, transmission = 0.8, qe = 0.5;
   double flux_eps = 1e-9;  // star window: flux outside at most this
 
-  // N_e = F0 10^(-0.4 m) (pi D^2 / 4) tau QE t (physics.md section 6).
+  // N_e = F0 10^(-0.4 m) (pi D^2 / 4) tau QE t (docs/physics.md section 6).
   double electrons(double mag) const {
     return zero_point * std::pow(10.0, -0.4 * mag) * std::numbers::pi * aperture_m * aperture_m / 4.0 *
            transmission * qe * exposure_s;

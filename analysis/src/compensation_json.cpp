@@ -266,7 +266,7 @@ json parse_json_text(std::string_view text, const std::string& path) {
   check_json_nesting(text, path);
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number like 1e400
     throw InputError(path + ": not valid JSON (" + std::string(e.what()) + ")");
   }
 }

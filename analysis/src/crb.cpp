@@ -1,4 +1,4 @@
-// Cramer-Rao lower bound for a pixel-integrated Gaussian star (physics.md section 7).
+// Cramer-Rao lower bound for a pixel-integrated Gaussian star (docs/physics.md section 8.3).
 //   name            unit   default
 //   flux_e          e-     (required)
 //   sigma_px        px     (required)

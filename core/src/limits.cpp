@@ -31,13 +31,18 @@ double cgroup_value(const std::string& file) {
   }
 }
 
-// This process's cgroup memory limit (v2 unified, else v1), 0 if none.
-double cgroup_limit() {
+// What a cgroup still allows this process: min over this cgroup and its
+// ancestors of (limit - usage); v2 memory.max / memory.current, else v1
+// memory.limit_in_bytes / memory.usage_in_bytes. 0 if no limit is set.
+double cgroup_available() {
   std::ifstream in("/proc/self/cgroup");
   std::string line;
   double best = 0;
-  auto take = [&](double v) {
-    if (v > 0) best = best > 0 ? std::min(best, v) : v;
+  auto take = [&](const std::string& dir, const char* limit_file, const char* usage_file) {
+    const double limit = cgroup_value(dir + "/" + limit_file);
+    if (limit <= 0) return;
+    const double avail = std::max(0.0, limit - cgroup_value(dir + "/" + usage_file));
+    best = best > 0 ? std::min(best, avail) : std::max(avail, 1.0);
   };
   while (std::getline(in, line)) {
     // "0::/path" (v2) or "N:memory:/path" (v1)
@@ -45,20 +50,27 @@ double cgroup_limit() {
     if (a == std::string::npos || b == std::string::npos) continue;
     const std::string ctrl = line.substr(a + 1, b - a - 1), path = line.substr(b + 1);
     if (ctrl.empty()) {
-      // This cgroup and its ancestors: a parent's limit applies too.
-      for (std::string p = path;;) {
+      for (std::string p = path;;) {  // a parent's limit applies too
         for (const char* root : {"/sys/fs/cgroup", "/sys/fs/cgroup/unified"})
-          take(cgroup_value(root + (p == "/" ? std::string() : p) + "/memory.max"));
+          take(root + (p == "/" ? std::string() : p), "memory.max", "memory.current");
         if (p.empty() || p == "/") break;
         const auto k = p.rfind('/');
         p = k == 0 || k == std::string::npos ? "/" : p.substr(0, k);
       }
     } else if (ctrl.find("memory") != std::string::npos) {
-      take(cgroup_value("/sys/fs/cgroup/memory" + path + "/memory.limit_in_bytes"));
-      take(cgroup_value("/sys/fs/cgroup/memory/memory.limit_in_bytes"));
+      take("/sys/fs/cgroup/memory" + path, "memory.limit_in_bytes", "memory.usage_in_bytes");
+      take("/sys/fs/cgroup/memory", "memory.limit_in_bytes", "memory.usage_in_bytes");
     }
   }
   return best;
+}
+
+// Virtual size of this process (the address-space limit counts it all).
+double virtual_size() {
+  std::ifstream in("/proc/self/statm");
+  double pages = 0;
+  in >> pages;
+  return pages * double(sysconf(_SC_PAGE_SIZE));
 }
 
 struct Limit {
@@ -66,6 +78,9 @@ struct Limit {
   const char* name = "physical memory";
 };
 
+// The memory this process may still allocate: the smallest of RAM, what the
+// address-space / data rlimits leave above its current virtual size, and what
+// its cgroup leaves.
 Limit memory_limit() {
   Limit l;
   const double phys = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
@@ -76,9 +91,10 @@ Limit memory_limit() {
   for (const auto& [res, name] : {std::pair{RLIMIT_AS, "address-space limit (ulimit -v)"},
                                   std::pair{RLIMIT_DATA, "data-segment limit (ulimit -d)"}}) {
     rlimit r{};
-    if (getrlimit(res, &r) == 0 && r.rlim_cur != RLIM_INFINITY) take(double(r.rlim_cur), name);
+    if (getrlimit(res, &r) == 0 && r.rlim_cur != RLIM_INFINITY)
+      take(std::max(1.0, double(r.rlim_cur) - virtual_size()), name);
   }
-  take(cgroup_limit(), "cgroup memory limit");
+  take(cgroup_available(), "cgroup memory limit");
   return l;
 }
 
@@ -110,7 +126,7 @@ std::string memory_excess(double bytes, const std::string& what, double fraction
     std::ostringstream os;
     os << what << " needs about " << gb(bytes) << " GB, more than ";
     if (fraction != 1.0) os << int(std::lround(fraction * 100)) << "% of ";
-    os << "the " << gb(l.bytes) << " GB this process may use (" << l.name << ")";
+    os << "the " << gb(l.bytes) << " GB this process may still use (" << l.name << ")";
     return os.str();
   }
   return {};

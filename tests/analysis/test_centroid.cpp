@@ -179,7 +179,7 @@ TEST_CASE("gauss fit leaves saturated pixels out and still finds the star", "[ce
   CHECK(r.flux == Approx(2e5).epsilon(1e-5));
 }
 
-TEST_CASE("plain centre of gravity reproduces the analytic S-curve of physics.md section 4",
+TEST_CASE("plain centre of gravity reproduces the analytic S-curve of docs/physics.md section 2.2",
           "[centroid]") {
   // ff = 1, no threshold, no noise, large window:
   // bias(u) = sum_k (-1)^k / (pi k) exp(-2 pi^2 sigma^2 k^2) sin(2 pi k u).
@@ -202,7 +202,7 @@ TEST_CASE("plain centre of gravity reproduces the analytic S-curve of physics.md
       CHECK(std::abs((r.x - x) - bias) < 2e-7);  // float pixels: ~1e-7 relative rounding
       max_bias = std::max(max_bias, std::abs(bias));
     }
-    // physics.md: max |bias| 0.054 px at sigma 0.3, 0.0135 at 0.4.
+    // docs/physics.md section 2.2: max |bias| 0.054 px at sigma 0.3, 0.0135 at 0.4.
     CHECK(max_bias == Approx(sigma == 0.3 ? 0.054 : 0.0135).epsilon(0.03));
   }
 }

@@ -1,4 +1,4 @@
-// Cramer-Rao lower bound: physics.md section 7 example and analytic limits.
+// Cramer-Rao lower bound: docs/physics.md section 8.3 example and analytic limits.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -9,7 +9,7 @@
 using namespace starsim;
 using namespace starsim::analysis;
 
-TEST_CASE("CRB reproduces physics.md's example: 1000 e-, sigma 0.5 px, b 10, read 10 -> 0.030 px",
+TEST_CASE("CRB reproduces the physics notes' example: 1000 e-, sigma 0.5 px, b 10, read 10 -> 0.030 px",
           "[crb]") {
   CrbParams p;
   p.flux_e = 1000;

@@ -154,7 +154,7 @@ TEST_CASE("on a staircase S-curve the polynomial and Fourier beat a single sine 
 
 TEST_CASE("the seed's std(DX) improvement overstates the true-position improvement on a staircase",
           "[compensation]") {
-  // physics.md section 3, consequence (1): report both metrics.
+  // docs/physics.md section 3, consequence (1): report both metrics.
   const AxisSeries cal = analyse(synth_run(one_d(staircase(3.0)), 1000.1, 500.0, 1e-4, 31));
   const AxisSeries other = analyse(synth_run(one_d(staircase(3.0)), 1400.33, 500.0, 1e-4, 32));
   const auto step = fit_step_model(cal, series("polynomial"));
@@ -171,7 +171,7 @@ TEST_CASE("the seed's std(DX) improvement overstates the true-position improveme
 
 TEST_CASE("integrating the step-domain polynomial reproduces the position bias up to a constant",
           "[compensation]") {
-  // Analytic centre-of-gravity bias of a sigma = 0.3 px Gaussian (physics.md
+  // Analytic centre-of-gravity bias of a sigma = 0.3 px Gaussian (docs/physics.md section 2.2,
   // section 4, max |bias| 0.054 px), noise-free.
   const auto bias = cog_series(0.3);
   // 85 positions (2.7 px): a non-integer number of pixels, so mean(dx) is

@@ -203,6 +203,8 @@ TEST_CASE("JSON nested deeper than 64 levels is refused before it is parsed", "[
   // Brackets inside strings do not count; 64 levels are fine.
   CHECK_NOTHROW(parse_json_text("{\"a\": \"[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[\"}", "m.json"));
   CHECK_NOTHROW(parse_json_text(std::string(64, '[') + std::string(64, ']'), "m.json"));
+  // A number beyond double is malformed input too (nlohmann throws out_of_range).
+  CHECK_THROWS_AS(parse_json_text("{\"big\": 1e400}", "m.json"), starsim::InputError);
 }
 
 TEST_CASE("An integrated model's table_size above 65536 is refused", "[compensation][json]") {

@@ -54,7 +54,7 @@ inline std::function<double(double)> first_harmonic(double A) {
   return [A](double u) { return A * std::sin(2.0 * kPi * u); };
 }
 
-// physics.md section 4 with ff = 1: centre-of-gravity bias of a sampled
+// docs/physics.md section 2.2 with ff = 1: centre-of-gravity bias of a sampled
 // Gaussian of width sigma, bias(u) = sum_k (-1)^k/(pi k) exp(-2 pi^2 sigma^2 k^2) sin(2 pi k u).
 inline std::function<double(double)> cog_series(double sigma) {
   return [sigma](double u) {

@@ -4,12 +4,13 @@
 Every case must: exit with code 2 (or the case's `rc`), print exactly one line
 on stderr starting with "starsim: error: " and containing each `expect`
 substring, write nothing (the scratch folder holds only the case's inputs
-afterwards), and finish within the time limit.
+afterwards), and use less CPU time (user + system) than the time limit.
 
 usage: bad_inputs.py STARSIM_CLI CORPUS.toml WORK_DIR [--time-limit S] [--only NAME]
 """
 import argparse
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -160,11 +161,17 @@ def main():
     ap.add_argument("--time-limit", type=float, default=1.0)
     ap.add_argument("--only")
     ap.add_argument("--show", action="store_true", help="print every message")
+    ap.add_argument("--skip-rlimit", action="store_true",
+                    help="skip the cases run under an address-space limit (sanitizers need a huge address space)")
     a = ap.parse_args()
     with open(a.corpus, "rb") as f:
         cases = tomllib.load(f)["case"]
     if a.only:
         cases = [c for c in cases if c["name"] == a.only]
+    skipped = 0
+    if a.skip_rlimit:
+        skipped = sum(1 for c in cases if "rlimit_as_mb" in c)
+        cases = [c for c in cases if "rlimit_as_mb" not in c]
     names = [c["name"] for c in cases]
     assert len(names) == len(set(names)), "case names must be unique"
     shutil.rmtree(a.work, ignore_errors=True)
@@ -179,14 +186,25 @@ def main():
         before = sorted(os.listdir(work))
         snapshot = {n: os.path.getsize(os.path.join(work, n)) for n in before
                     if os.path.isfile(os.path.join(work, n)) and not os.path.islink(os.path.join(work, n))}
+        limit = case.get("rlimit_as_mb")
+
+        def preexec(limit=limit):
+            if limit:
+                resource.setrlimit(resource.RLIMIT_AS, (limit << 20, resource.RLIM_INFINITY))
+
         t0 = time.monotonic()
+        ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         try:
-            p = subprocess.run([a.cli] + args, cwd=work, capture_output=True, text=True,
+            p = subprocess.run([a.cli] + args, cwd=work, capture_output=True, text=True, preexec_fn=preexec,
                                timeout=max(10.0, 10 * a.time_limit), stdin=subprocess.DEVNULL)
             rc, out, err = p.returncode, p.stdout, p.stderr
         except subprocess.TimeoutExpired:
             rc, out, err = "timeout", "", ""
-        dt = time.monotonic() - t0
+        wall = time.monotonic() - t0
+        ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        # CPU time of the run (user + system): the work the input causes, not
+        # inflated when other tests load the machine.
+        dt = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
         slowest = max(slowest, (dt, case["name"]))
         after = sorted(os.listdir(work))
         problems = []
@@ -209,7 +227,7 @@ def main():
             if os.path.getsize(os.path.join(work, n)) != size:
                 problems.append(f"{n} changed")
         if dt > a.time_limit:
-            problems.append(f"took {dt:.2f} s > {a.time_limit} s")
+            problems.append(f"took {dt:.2f} s of CPU > {a.time_limit} s (wall {wall:.2f} s)")
         if a.show:
             print(f"{case['name']}: {err.strip()}")
         kinds[case.get("kind", "other")] = kinds.get(case.get("kind", "other"), 0) + 1
@@ -219,7 +237,7 @@ def main():
         print("FAIL", f)
     summary = ", ".join(f"{k} {v}" for k, v in sorted(kinds.items()))
     print(f"{len(cases) - len(failures)}/{len(cases)} bad inputs refused as required ({summary}); "
-          f"slowest {slowest[0]:.2f} s ({slowest[1]})")
+          f"slowest {slowest[0]:.2f} s CPU ({slowest[1]})" + (f"; {skipped} rlimit cases skipped" if skipped else ""))
     return 1 if failures else 0
 
 

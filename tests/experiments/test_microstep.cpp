@@ -1,5 +1,5 @@
 // The micro-step driver: geometry, the analytic S-curve, frames on disk and
-// bad input (Hu 2017 section 3; physics.md sections 2-4).
+// bad input (Hu 2017 section 3; docs/physics.md sections 2-4).
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -23,7 +23,7 @@ using starsim::experiments::test::small_scenario;
 namespace {
 
 // Centre-of-gravity bias of a pixel-integrated Gaussian, ff = 1, no window,
-// no threshold (physics.md section 4):
+// no threshold (docs/physics.md section 2.2):
 //   bias(u) = sum_k (-1)^k / (pi k) exp(-2 pi^2 sigma^2 k^2) sin(2 pi k u).
 double analytic_bias(double u, double sigma) {
   double b = 0;
@@ -301,4 +301,18 @@ TEST_CASE("bad micro-step input gives clear one-line errors", "[microstep][error
   write_text(dir / "nofile.csv", "position,frame,angle_x_deg,angle_y_deg\n0,0,0,0\n");
   m = error_of([&] { measure_run_from_disk(s, s.runs[0], dir / "nofile.csv"); });
   CHECK(m.find("no column 'file'") != std::string::npos);
+}
+
+TEST_CASE("a micro-step run on a 30000 x 30000 sensor is not refused: it allocates only its window",
+          "[microstep][limits]") {
+  std::string text = small_scenario("positions = 5\nframes_per_position = 2\nwindow_px = 64\n");
+  text.replace(text.find("width_px = 2048"), 15, "width_px = 30000");
+  text.replace(text.find("height_px = 2048"), 16, "height_px = 30000");
+  const MicrostepScenario s = parse_microstep_scenario(text, "big.toml");
+  const MeasuredRun m = simulate_run(s, s.runs[0]);
+  REQUIRE(m.positions.size() == 5);
+  CHECK(std::abs(m.positions[0].true_x - 14999.5) < 1.0);
+  // The same sensor is refused by the render driver, which holds the whole frame.
+  CHECK_THROWS_WITH(scene::parse_scenario("[camera]\nwidth_px = 30000\nheight_px = 30000\nfov_x_deg = 18.0\n", "r.toml"),
+                    Catch::Matchers::Contains("'camera.width_px'") && Catch::Matchers::Contains("GB"));
 }

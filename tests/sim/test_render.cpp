@@ -19,7 +19,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 // Centre-of-gravity bias of a Gaussian of width sigma at sub-pixel offset u
 // from a pixel centre, sensitive width ff centred in the pixel, unlimited
-// window, no threshold (physics.md section 4).
+// window, no threshold (docs/physics.md section 2.2).
 double analytic_bias(double u, double sigma, double ff) {
   double num = 0, den = ff;
   for (int k = 1; k <= 60; ++k) {
@@ -72,7 +72,7 @@ TEST_CASE("Noise-free centre of gravity of rendered stars matches the analytic S
       }
       INFO("ff " << ff << " sigma " << sigma << " max |bias| " << max_bias << " px");
       CHECK(max_err < 1e-6);
-      if (ff == 1.0 && sigma == 0.3) CHECK(max_bias == Approx(0.054).margin(0.001));  // physics.md section 4
+      if (ff == 1.0 && sigma == 0.3) CHECK(max_bias == Approx(0.054).margin(0.001));  // docs/physics.md section 2.2
       if (ff == 1.0 && sigma == 0.4) CHECK(max_bias == Approx(0.0135).margin(0.0005));
     }
   }
@@ -167,4 +167,83 @@ TEST_CASE("The banded parallel render equals the detector applied to the full-fr
   ImageF reused(sc.frame());
   sc.render_into(reused, 2, 5, &fp);
   CHECK(std::memcmp(reused.data(), direct.data(), direct.size() * sizeof(float)) == 0);
+}
+
+namespace {
+scene::Scenario stars_scenario(const std::string& stars, const std::string& extra = "") {
+  return scene::parse_scenario("[camera]\nwidth_px = 40\nheight_px = 30\npixel_pitch_um = 5.5\nfocal_length_mm = 25.0\n"
+                               "[psf]\nsigma_px = 1.0\n" + extra + stars,
+                               "t.toml");
+}
+}  // namespace
+
+TEST_CASE("The frame size has one home: a scenario's sensor sets the camera and the rendered frame",
+          "[render][api]") {
+  scene::Scenario s = stars_scenario("[[star]]\nx_px = 5.0\ny_px = 5.0\nelectrons = 100.0\n");
+  // Through the C++ API: change the sensor only; the camera follows.
+  s.detector.sensor.width_px = 64;
+  s.detector.sensor.height_px = 48;
+  const render::Scene scene(s);
+  CHECK(scene.frame() == Window{0, 0, 64, 48});
+  CHECK(scene.camera().frame().width_px == 64);
+  CHECK(scene.camera().principal_x_px() == 31.5);  // (W - 1) / 2 of the sensor's W
+  CHECK(scene.camera().principal_y_px() == 23.5);
+  CHECK(scene.render(0, 1).window() == Window{0, 0, 64, 48});
+}
+
+TEST_CASE("A star off the frame or cut by its edge is reported, and the truth keeps its rendered flux",
+          "[render][flux]") {
+  const scene::Scenario s = stars_scenario(
+      "[[star]]\nx_px = 20.0\ny_px = 15.0\nelectrons = 1000.0\n"    // inside: nothing to report
+      "[[star]]\nx_px = 0.0\ny_px = 15.0\nelectrons = 1000.0\n"     // on the left edge: about half is lost
+      "[[star]]\nx_px = -50.0\ny_px = 15.0\nelectrons = 1000.0\n"   // far off the frame
+      "[[star]]\nx_px = 2147483.0\ny_px = 3.0\nelectrons = 1000.0\n");  // very far: no overflow
+  const render::Scene scene(s);
+  const auto& st = scene.stars();
+  REQUIRE(st.size() == 4);
+  CHECK(st[0].in_frame);
+  CHECK(st[0].flux_in_frame_e == Approx(1000.0).epsilon(1e-9));
+  CHECK(st[1].in_frame);
+  CHECK(st[1].flux_in_frame_e == Approx(1000.0 * 0.5 * std::erfc(-0.5 / std::sqrt(2.0))).epsilon(1e-6));
+  CHECK_FALSE(st[2].in_frame);
+  CHECK(st[2].flux_in_frame_e == 0.0);
+  CHECK_FALSE(st[3].in_frame);
+  REQUIRE(scene.warnings().size() == 3);
+  CHECK_THAT(scene.warnings()[0], Catch::Matchers::Contains("t.toml:") && Catch::Matchers::Contains("star 1") &&
+                                      Catch::Matchers::Contains("off the frame edge"));
+  CHECK_THAT(scene.warnings()[1], Catch::Matchers::Contains("star 2") &&
+                                      Catch::Matchers::Contains("outside the 40 x 30 frame"));
+  // The rendered frame holds exactly the flux the truth reports (noise-free, fill 1).
+  const ImageD e = scene.expected_electrons(scene.frame());
+  double sum = 0;
+  for (std::size_t i = 0; i < e.size(); ++i) sum += e.data()[i];
+  CHECK(sum == Approx(st[0].flux_in_frame_e + st[1].flux_in_frame_e).epsilon(1e-9));
+}
+
+TEST_CASE("A wide Airy PSF's window grows to max_radius_px, and what still falls outside is reported",
+          "[render][flux]") {
+  const std::string airy = "[psf]\nmodel = \"airy\"\naperture_mm = 2.0\nwavelength_nm = 600.0\n";
+  auto scn = [&](const std::string& render) {
+    return scene::parse_scenario("[camera]\nwidth_px = 300\nheight_px = 300\npixel_pitch_um = 5.5\n"
+                                 "focal_length_mm = 25.0\n" + airy + render +
+                                 "[[star]]\nx_px = 150.0\ny_px = 150.0\nelectrons = 1e6\n",
+                                 "a.toml");
+  };
+  // The Airy model's own radius hint is 32 px; the renderer grows the window
+  // to what flux_eps asks for, up to max_radius_px.
+  const render::Scene wide(scn("[render]\nflux_eps = 0.005\nmax_radius_px = 128\n"));
+  const auto& w = wide.stars()[0];
+  CHECK(w.window_radius_px > 32.0);
+  CHECK(w.window_radius_px < 128.0);
+  CHECK_FALSE(w.window_capped);
+  CHECK(1.0 - w.flux_in_frame_e / w.electrons <= 0.005 * (1 + 1e-6));
+  CHECK(wide.warnings().empty());
+  // With a tight flux_eps the cap is reached: the loss is reported and recorded.
+  const render::Scene capped(scn("[render]\nflux_eps = 1e-6\nmax_radius_px = 64\n"));
+  const auto& c = capped.stars()[0];
+  CHECK(c.window_radius_px == 64.0);
+  CHECK(c.window_capped);
+  CHECK(1.0 - c.flux_in_frame_e / c.electrons > 1e-3);
+  REQUIRE(capped.warnings().size() == 1);
+  CHECK_THAT(capped.warnings()[0], Catch::Matchers::Contains("render.max_radius_px"));
 }

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -93,7 +94,8 @@ MicrostepParams load_microstep(const ParamTable& t, const scene::Scenario& base)
   return m;
 }
 
-RunSpec load_run(const ParamTable& t, int index, const scene::Scenario& base, const std::string& base_dir) {
+RunSpec load_run(const ParamTable& t, int index, const scene::Scenario& base, const MicrostepParams& m,
+                 const ParamTable& mt, const std::string& base_dir) {
   RunSpec r;
   r.index = index;
   const auto name = t.opt_string("name");
@@ -113,6 +115,16 @@ RunSpec load_run(const ParamTable& t, int index, const scene::Scenario& base, co
       os << "puts the run's start at pixel (" << p.x_px << ", " << p.y_px << "), outside the " << sensor.width_px
          << " x " << sensor.height_px << " frame";
       t.fail(t.has("tilt_deg") ? "tilt_deg" : "direction_deg", os.str());
+    }
+    // The travel must fit in the window (with 4 px to spare, as run_window checks exactly).
+    const double scale = base.camera_model().plate_scale(r.tilt_deg * std::cos(d), r.tilt_deg * std::sin(d))
+                             .radial_arcsec_per_px;
+    const double travel = (m.positions - 1) * m.step_arcsec / scale;
+    if (travel > m.window_px - 4) {
+      std::ostringstream os;
+      os << "run '" << t.get_string("name", "") << "' travels about " << std::setprecision(3) << travel
+         << " px (positions x step / plate scale), more than the " << m.window_px << " px window allows";
+      mt.fail("window_px", os.str());
     }
   }
   r.start_ux = opt_unit(t, "start_ux");
@@ -339,7 +351,7 @@ MicrostepScenario parse_microstep_scenario(const std::string& text, const std::s
   if (runs.empty()) m.fail("run", "add at least one [[microstep.run]]");
   std::set<std::string> names;
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    RunSpec r = load_run(runs[i], int(i), s.base, base_dir);
+    RunSpec r = load_run(runs[i], int(i), s.base, s.microstep, m, base_dir);
     if (!names.insert(r.name).second) runs[i].fail("name", "run name '" + r.name + "' is used twice");
     s.runs.push_back(std::move(r));
   }

@@ -150,7 +150,7 @@ void load_blur(const ParamTable& t, const optics::AiryParams& optics_for_n, opti
   const auto px = t.opt_double("defocus_blur_px"), dz = t.opt_double("defocus_um");
   if (px && dz) t.fail("defocus_um", "give either defocus_blur_px or defocus_um, not both");
   if (px) d.blur_diameter_px = *px;
-  if (dz)  // blur disc d = |dz| / N (physics.md section 6)
+  if (dz)  // blur disc d = |dz| / N (docs/physics.md section 5)
     d.blur_diameter_px = optics::DefocusParams::blur_diameter_px_from_defocus(
         *dz * kUm, optics_for_n.f_number(), optics_for_n.pixel_pitch_m);
   try {

@@ -4,7 +4,7 @@
 // An estimator measures the star in a region of interest (ROI) of an image.
 // The image may itself be a window of a larger frame (Image::origin_x/y), and
 // the ROI is given in full-frame pixel coordinates, like the result. Pixel
-// convention (physics.md section 1): 0-based, x = column, y = row, pixel (i, j)
+// convention (docs/physics.md section 1): 0-based, x = column, y = row, pixel (i, j)
 // centred at (i, j).
 //
 // Error policy (one rule for all estimators):

@@ -1,6 +1,6 @@
 #pragma once
 // Thresholded centre of gravity: the seed's estimator, eq. (1)-(2) of
-// Hu et al. 2017 (physics.md section 2):
+// Hu et al. 2017 (docs/physics.md section 8.1):
 //   x = sum(x_i h_i) / sum(h_i),  h_i = f_i - M if f_i >= M, else 0.
 //
 // Parameters (ThresholdCogParams):

@@ -3,7 +3,7 @@
 // micro-step run (or several) and applied, unchanged, to any other run or to
 // single centroids. Immutable once fitted; shared as ModelPtr.
 //
-// Two domains (physics.md section 3):
+// Two domains (docs/physics.md section 3):
 //  - Step:     the model predicts the pixel-frequency error of a step that
 //              starts at sub-pixel coordinate u, DX ~ P(u) (Eq. 10 of Hu 2017).
 //              Judged by the seed's figure of merit, dx_c = P(UX_i) - DX_i

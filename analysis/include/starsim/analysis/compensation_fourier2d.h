@@ -9,7 +9,7 @@
 //
 // Why: with a threshold and saturation the pixels that enter the centre of
 // gravity depend on where the star sits in y, so the x S-curve changes with
-// UY (physics.md section 3); a 1-D model of UX averages over that. A 1-D
+// UY (docs/physics.md section 3); a 1-D model of UX averages over that. A 1-D
 // model is the special case Kv = 0.
 //
 // Parameters (Fourier2dParams)

@@ -1,13 +1,13 @@
 #pragma once
 // IntegratedModel: position-domain bias obtained by integrating a step-domain
-// fit P(u) ~ DX (physics.md section 3: DX ~ step * e'(u)), so that the seed's
+// fit P(u) ~ DX (docs/physics.md section 3.2: DX ~ step * e'(u)), so that the seed's
 // step-domain formula can correct single centroids, x_corr = x - eps(UX).
 //
 // Derivation. True positions s_i = s_0 + i h, measured x_i = s_i + e(s_i).
 // Write the bias as a function of the MEASURED coordinate, eps(x) = e(s(x))
 // (period 1), which is what a tracker can evaluate. With mean(dx) = h,
 // DX_i = eps(x_{i+1}) - eps(x_i) while the measured spacing is dx = h + DX,
-// so to first order d eps/du = P/(h + P) (= e'/(1 + e'), physics.md's
+// so to first order d eps/du = P/(h + P) (= e'/(1 + e'), docs/physics.md's
 // DX ~ h e' seen in measured coordinates). Exactly, the data fix eps only
 // through the step map F(X) = X + h + P(X): eps(F(X)) - eps(X) = P(X).
 // Interpolating the steps by a flow dX/dt = w(X) with X(t+1) = F(X(t))
@@ -15,7 +15,7 @@
 //   "measured": eps(u) = I(u) - (h/2) ln((h + P(u))/h) + c,
 //               I(u) = integral_0^u P/(h+P) dv
 //   "linear":   eps(u) = (1/h) integral_0^u P dv - P(u)/2 + c
-//               (physics.md's e = (1/h) int P plus the same half-step shift;
+//               (docs/physics.md's e = (1/h) int P plus the same half-step shift;
 //               off at O(e'^2): 30x worse than "measured" on the sigma = 0.3 px
 //               centre-of-gravity curve, see test_compensation)
 // - The log (~ P/2 - P^2/(4h)) term moves the seed's start-of-step abscissa

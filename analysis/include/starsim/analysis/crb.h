@@ -1,6 +1,6 @@
 #pragma once
 // Cramer-Rao lower bound on the position of a pixel-integrated Gaussian star
-// (physics.md section 7; e.g. Winick 1986, JOSA A 3, 1809). Pixel means
+// (docs/physics.md section 8.3; e.g. Winick 1986, JOSA A 3, 1809). Pixel means
 //   mu_i = N p_i(x0, y0) + b,
 // p_i the Gaussian integrated over pixel i's photosensitive rectangle; noise
 // Poisson plus Gaussian read noise sigma_r, approximated as var_i = mu_i + sigma_r^2:

@@ -1,5 +1,5 @@
 #pragma once
-// Micro-step series analysis (the seed's section 2.2, physics.md section 3):
+// Micro-step series analysis (the seed's section 2.2, docs/physics.md section 2.3):
 // plain per-position data in, plain per-step data out. No optics, detector or
 // image types: the same code runs on a lab's measured centroids.
 //

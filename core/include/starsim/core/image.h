@@ -1,6 +1,6 @@
 #pragma once
 // Image<T>: a row-major 2-D pixel array with an origin in full-frame pixel
-// coordinates. Pixel convention (physics.md section 1): 0-based, x = column,
+// coordinates. Pixel convention (docs/physics.md section 1): 0-based, x = column,
 // y = row, pixel (i, j) centred at (x, y) = (i, j), covering
 // [i-0.5, i+0.5) x [j-0.5, j+0.5). A window (ROI) image keeps the full-frame
 // position of its pixel (0, 0) in origin_x/origin_y, so positions measured on

@@ -5,8 +5,9 @@
 //
 // | function               | what it returns                                               |
 // |------------------------|---------------------------------------------------------------|
-// | memory_limit_bytes()   | min(physical RAM, RLIMIT_AS, RLIMIT_DATA, cgroup v2 memory.max |
-// |                        | or v1 memory.limit_in_bytes of this process's cgroup)          |
+// | memory_limit_bytes()   | what this process may still allocate: min(physical RAM,        |
+// |                        | RLIMIT_AS / RLIMIT_DATA minus its virtual size, the cgroup's    |
+// |                        | memory.max - memory.current (v2; v1 limit_in_bytes - usage))   |
 // | read_text_file(...)    | a regular file's bytes, refusing non-regular files (FIFO,      |
 // |                        | device, folder) and files over a cap without reading them      |
 #include <cstddef>

@@ -1,6 +1,6 @@
 #pragma once
 // Conversion to digital numbers: gain, bias (offset) and an ADC of adc_bits
-// with rounding and clipping (EMVA 1288, physics.md section 5 step 5).
+// with rounding and clipping (EMVA 1288, docs/physics.md section 7).
 //
 // | key           | unit  | default | meaning                                     |
 // |---------------|-------|---------|---------------------------------------------|

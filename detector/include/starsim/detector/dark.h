@@ -14,7 +14,7 @@
 //
 // Pixel i's dark rate (e-/s), a fixed pattern identical in every frame:
 //   rate_i = 2^((T - T_ref) / doubling_K) * (max(0, dark + dsnu z_i) + hot_i * hot_rate)
-// (doubling every 6-8 K: physics.md section 5), z_i ~ N(0, 1) from
+// (doubling every 6-8 K: docs/physics.md section 7), z_i ~ N(0, 1) from
 // CounterRng(seed, Stream::Dsnu, 0, i), hot_i = [u_i < hot_pixel_fraction]
 // with u_i from CounterRng(seed, Stream::HotPixel, 0, i). The clip at 0 only
 // matters when dsnu is comparable to dark.

@@ -1,5 +1,5 @@
 #pragma once
-// Detector: the EMVA 1288 linear camera model of physics.md section 5, each
+// Detector: the EMVA 1288 linear camera model of docs/physics.md section 7, each
 // stage switchable on its own. Immutable once built (copies share a pure
 // cache of the flat-part Poisson table).
 //

@@ -1,6 +1,6 @@
 #pragma once
 // Per-frame noise sources: sky/stray-light background, shot noise and read
-// noise (EMVA 1288 linear model, physics.md section 5).
+// noise (EMVA 1288 linear model, docs/physics.md section 7).
 //
 // | key                    | unit    | default | meaning                                  |
 // |------------------------|---------|---------|------------------------------------------|

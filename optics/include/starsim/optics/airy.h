@@ -11,7 +11,7 @@
 //
 // (Defaults: the seed sensor, 2048 px with 18 deg FOV => f = 6465 px, with the
 // 5.5 um pixels of a CMV4000-class 2048 x 2048 detector, and D = 30 mm of
-// physics.md section 6.)
+// docs/physics.md section 5.)
 //
 // With v = pi r / (lambda N) (r in metres = r_px * pixel_pitch_m) and
 // k = pi pixel_pitch_m / (lambda N) (v per pixel):

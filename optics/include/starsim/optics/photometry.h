@@ -9,7 +9,7 @@
 //   qe                           1                0.5      detector quantum efficiency, (0, 1]
 //   band_factor                  1                1.0      k_band: detected band / V band
 //                                                          photon ratio (> 0)
-//   (defaults: the example of physics.md section 6)
+//   (defaults: the example of docs/physics.md section 6)
 //
 //   N_photons   = F0 10^(-0.4 m) (pi D^2 / 4) tau t k_band     (Pogson's magnitude scale)
 //   N_electrons = N_photons * qe

@@ -15,7 +15,7 @@
 // the scenario's PSF (scene::build_psf) at the run's nominal field point
 // tilt_deg * (cos d, sin d), the turntable tilt, for every position: over the
 // ~0.03 deg travel and the sub-pixel start offsets the field PSF of
-// physics.md section 6 changes by under 0.002 px (at 8 deg), far below the
+// docs/physics.md section 5 changes by under 0.002 px (at 8 deg), far below the
 // noise, and one PSF per run keeps the pixel integration separable.
 // Noise: frame f of position i of run r is detector frame index
 //   r.index * positions * frames_per_position + i * frames_per_position + f,

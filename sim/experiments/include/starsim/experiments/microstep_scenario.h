@@ -1,6 +1,6 @@
 #pragma once
 // MicrostepScenario: the seed's turntable micro-step experiment (Hu 2017
-// section 3, physics.md section 2) as plain structs, loaded from a scenario
+// section 3, docs/physics.md section 2.3) as plain structs, loaded from a scenario
 // TOML file: the base scenario ([camera] [psf] [detector] ... parsed by
 // scene::parse_scenario_tables) plus [microstep], [[microstep.run]],
 // [centroid], [compensation] and [report]. Every key, its unit and default:

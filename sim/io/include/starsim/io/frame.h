@@ -22,7 +22,7 @@
 // output (floats, e.g. noise-free electrons) or, for a frame read from a
 // file without that information, unknown; 1..8 store 8-bit integers,
 // 9..16 store 16-bit integers. Integer formats hold the raw DN, never rescaled.
-// Pixel convention: see kPixelConvention (physics.md section 1).
+// Pixel convention: see kPixelConvention (docs/physics.md section 1).
 #include <cstdint>
 #include <map>
 #include <optional>

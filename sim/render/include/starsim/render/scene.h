@@ -31,7 +31,7 @@ struct StarInstance {
 
 // Adds electrons * (PSF integrated over each pixel's photosensitive area) to
 // the window image `img` for a star at (x, y): exact pixel integration of
-// issue 2 / physics.md section 4. The star's window is the square of
+// docs/physics.md section 4. The star's window is the square of
 // half-size min(psf.radius(flux_eps), max_radius_px) around it.
 void add_star(ImageD& img, const optics::Psf& psf, double x_px, double y_px, double electrons,
               const optics::PixelAperture& aperture, const scene::RenderSettings& settings);

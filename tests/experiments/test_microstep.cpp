@@ -113,7 +113,7 @@ TEST_CASE("a noise-free unthresholded centre of gravity follows the analytic S-c
 
 TEST_CASE("turntable errors are reproducible with the requested 1-sigma spread per axis", "[microstep]") {
   const MicrostepScenario s =
-      parse_microstep_scenario(small_scenario("positions = 4000\nturntable_error_arcsec = 0.25\n"), "t.toml");
+      parse_microstep_scenario(small_scenario("positions = 4000\nturntable_error_arcsec = 0.25\nwindow_px = 160\n"), "t.toml");
   const auto a = trajectory(s, s.runs[0]), b = trajectory(s, s.runs[0]);
   RunSpec other = s.runs[0];
   other.index = 1;

@@ -23,19 +23,26 @@ endforeach()
 # signals, reproducibility, progress, write errors, --force).
 if(STARSIM_SANITIZE)
   set(_limit 10)  # sanitizer start-up and checks: the 1 s limit applies to the Release build
+  set(_rlimit --skip-rlimit)  # ASan reserves terabytes of address space: no `ulimit -v` cases
 else()
   set(_limit 1)
+  set(_rlimit)
 endif()
-add_test(NAME "cli: bad inputs exit 2 with one line naming file and key, write nothing, under ${_limit} s"
+add_test(NAME "cli: bad inputs exit 2 with one line naming file and key, write nothing, within ${_limit} s of CPU"
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_inputs.py $<TARGET_FILE:starsim_cli>
                  ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_inputs.toml ${CMAKE_CURRENT_BINARY_DIR}/cli-work/bad
-                 --time-limit ${_limit})
+                 --time-limit ${_limit} ${_rlimit})
 foreach(_t kill lock signals reproducible progress write-error force)
   add_test(NAME "cli: output folders: ${_t}"
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/output_folders.py $<TARGET_FILE:starsim_cli>
                    ${CMAKE_CURRENT_BINARY_DIR}/cli-work/${_t} ${_t})
   set_tests_properties("cli: output folders: ${_t}" PROPERTIES TIMEOUT 900)
 endforeach()
+
+add_test(NAME "cli: truth.csv loads with astropy's default reader"
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/truth_readers.py $<TARGET_FILE:starsim_cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli-work/truth)
+set_tests_properties("cli: truth.csv loads with astropy's default reader" PROPERTIES SKIP_RETURN_CODE 77)
 
 # The installed CMake package works for a downstream project (skipped in
 # sanitizer builds, whose static libraries need the sanitizer runtime).

@@ -178,6 +178,23 @@ TEST_CASE("The version and help options succeed", "[cli]") {
   CHECK(run("--help", d).rc == 0);
 }
 
+TEST_CASE("The print-default option prints the embedded scenario of render and of microstep, which load as they are",
+          "[cli]") {
+  const fs::path d = scratch("print_default");
+  for (const auto& [cmd, file] : {std::pair{"render", "scenarios/default.toml"},
+                                  std::pair{"microstep", "scenarios/paper/hu2017.toml"}}) {
+    const std::string cli = std::string(STARSIM_CLI) + " " + cmd + " --print-default > " + (d / "p.toml").string();
+    REQUIRE(std::system(cli.c_str()) == 0);
+    std::ifstream a(d / "p.toml"), b(fs::path(STARSIM_SOURCE_DIR) / file);
+    std::stringstream sa, sb;
+    sa << a.rdbuf();
+    sb << b.rdbuf();
+    CHECK(sa.str() == sb.str());
+    CHECK(run(std::string(cmd) + " " + (d / "p.toml").string() + " --out " + (d / "out").string(), d).rc == 0);
+    fs::remove_all(d / "out");
+  }
+}
+
 TEST_CASE("microstep runs the embedded seed reproduction and compensate applies its model", "[cli][microstep]") {
   const fs::path d = scratch("microstep");
   const fs::path out = d / "out";

@@ -538,12 +538,14 @@ void case_b(const Physics& p, std::uint64_t seed, int reps) {
   std::printf("    starsim = Detector::fixed_pattern(window) once + per position render::add_star, then 15 x\n"
               "    Detector::expose from that expected image; all inside the timing\n");
 
+  // The window half-size once per run, as the micro-step renderer does.
+  const double star_radius = ss::render::window_radius_px(*star.psf, settings);
   std::vector<double> sum_s(nframes), sum_s2(nframes), sum_r(nframes);
   auto run_starsim = [&](bool parallel_positions, std::vector<double>& sums) {
     const ss::detector::FixedPattern fp = det.fixed_pattern(seed, win);
     auto position = [&](int k) {
       ImageD img(win, 0.0);
-      ss::render::add_star(img, *star.psf, x_start + k * kStep, y_star, star.electrons, ap, settings);
+      ss::render::add_star(img, *star.psf, x_start + k * kStep, y_star, star.electrons, ap, star_radius);
       for (int f = 0; f < kFrames; ++f) {
         const std::uint32_t frame = std::uint32_t(k * kFrames + f);
         const ImageF dn = det.expose(img, p.exposure_s, seed, frame, &fp);
@@ -612,7 +614,7 @@ void case_b(const Physics& p, std::uint64_t seed, int reps) {
       for (int k = 0; k < kPositions; ++k) {
         const Stopwatch sw;
         ImageD img(win, 0.0);
-        ss::render::add_star(img, *star.psf, x_start + k * kStep, y_star, star.electrons, ap, settings);
+        ss::render::add_star(img, *star.psf, x_start + k * kStep, y_star, star.electrons, ap, star_radius);
         add_w += sw.wall();
         add_c += sw.cpu();
         const Stopwatch sw2;
@@ -653,7 +655,7 @@ void case_b(const Physics& p, std::uint64_t seed, int reps) {
   std::vector<double> pix_total(npix, 0.0);
   for (int k = 0; k < kPositions; ++k) {
     ImageD img(win, 0.0);
-    ss::render::add_star(img, *star.psf, x_start + k * kStep, y_star, star.electrons, ap, settings);
+    ss::render::add_star(img, *star.psf, x_start + k * kStep, y_star, star.electrons, ap, star_radius);
     const auto re = reference::expected(win, {{x_start + k * kStep, y_star, ref_e}}, p.sigma_px, R);
     for (std::size_t i = 0; i < npix; ++i) {
       sum_e += kFrames * img.data()[i];

@@ -224,12 +224,14 @@ struct RunRenderer {
   detector::FixedPattern fp;
 
   optics::PsfPtr star_psf;
+  double radius_px = 0;  // the star's window half-size (render::window_size), once per run
 
   RunRenderer(const MicrostepScenario& sc, const RunSpec& r, const std::vector<TurntablePosition>& t)
       : s(sc), run(r), traj(t), cam(sc.base.camera_model()), det(sc.base.detector), psf(run_psf(sc, r)),
         win(run_window(sc, t)), fp(det.fixed_pattern(sc.base.seed, win)) {
     const FieldPoint f = run_field_point(r);
     star_psf = scene::build_psf(psf, f.x_deg, f.y_deg);
+    radius_px = render::window_radius_px(*star_psf, sc.base.render);
   }
 
   // Calls emit(frame, image) for each frame of position i (in order).
@@ -238,7 +240,7 @@ struct RunRenderer {
     const TurntablePosition& t = traj[std::size_t(i)];
     const optics::PixelPosition p = cam.project(t.actual_x_deg, t.actual_y_deg);
     ImageD expected(win, 0.0);
-    render::add_star(expected, *star_psf, p.x_px, p.y_px, s.microstep.electrons, det.aperture(), s.base.render);
+    render::add_star(expected, *star_psf, p.x_px, p.y_px, s.microstep.electrons, det.aperture(), radius_px);
     const int nf = s.microstep.frames_per_position;
     switch (s.microstep.image) {
       case ImageKind::Dn:
@@ -273,8 +275,7 @@ double run_flux_kept(const MicrostepScenario& s, const RunSpec& run) {
   const std::vector<TurntablePosition> traj = trajectory(s, run);
   const RunRenderer r(s, run, traj);
   const optics::PixelPosition p = r.cam.project(traj.front().actual_x_deg, traj.front().actual_y_deg);
-  const double radius = render::window_radius_px(*r.star_psf, s.base.render);
-  return render::flux_fraction_on(*r.star_psf, p.x_px, p.y_px, render::star_window(p.x_px, p.y_px, radius, r.win));
+  return render::flux_fraction_on(*r.star_psf, p.x_px, p.y_px, render::star_window(p.x_px, p.y_px, r.radius_px, r.win));
 }
 
 MeasuredRun simulate_run(const MicrostepScenario& s, const RunSpec& run, const PositionTick& tick) {

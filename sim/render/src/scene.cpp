@@ -111,9 +111,8 @@ void Scene::note_flux(const StarInstance& in, const std::string& where) {
   os << std::setprecision(4) << where << ": star " << in.id << " at pixel (" << in.x_px << ", " << in.y_px << ")";
   const Window frame = detector_.frame();
   if (kept == 0) {
-    os << (in.in_frame ? " is" : " is outside the " + std::to_string(frame.width) + " x " +
-                                     std::to_string(frame.height) + " frame:")
-       << " nothing of it is rendered";
+    if (!in.in_frame) os << " is outside the " << frame.width << " x " << frame.height << " frame";
+    os << ": nothing of it is rendered";
   } else {
     // Split the loss: outside the window (its radius cap), then off the frame edge.
     const Window whole = star_window(in.x_px, in.y_px, in.window_radius_px,

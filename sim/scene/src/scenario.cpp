@@ -20,7 +20,7 @@ constexpr double kMm = 1e-3, kUm = 1e-6, kNm = 1e-9;
 // Bytes per pixel the render driver holds for the full frame (parse_scenario).
 constexpr double kRenderBytesPerPixel = 40.0;
 
-std::string io_num(double v) {
+std::string num(double v) {  // shortest readable form for messages
   std::ostringstream os;
   os << v;
   return os.str();
@@ -49,7 +49,7 @@ void validate_in(const F& validate, const ParamTable& t, Renames renames = {}) {
 std::optional<double> opt_positive(const ParamTable& t, const std::string& key, double max, const std::string& unit) {
   const auto v = t.opt_double(key);
   if (v && !(*v > 0 && *v <= max))
-    t.fail(key, "must be in (0, " + io_num(max) + "] " + unit + ", got " + io_num(*v));
+    t.fail(key, "must be in (0, " + num(max) + "] " + unit + ", got " + num(*v));
   return v;
 }
 
@@ -125,8 +125,8 @@ void load_gaussian(const ParamTable& t, optics::GaussianParams& g) {
   }
   for (const auto& [k, v] : {std::pair{"sigma_x_px", g.sigma_x_px}, std::pair{"sigma_y_px", g.sigma_y_px}})
     if (v > kMaxPsfWidthPx)
-      t.fail(written(k), "a Gaussian sigma of " + io_num(v) + " px is wider than the " + io_num(kMaxPsfWidthPx) +
-                             " px starsim renders (the star would spread over millions of pixels)");
+      t.fail(written(k), "a Gaussian sigma must be at most " + num(kMaxPsfWidthPx) + " px, got " + num(v) +
+                             " px (a star that wide would cover millions of pixels)");
 }
 
 void load_airy(const ParamTable& t, const Scenario& s, optics::AiryParams& a) {
@@ -142,8 +142,8 @@ void load_airy(const ParamTable& t, const Scenario& s, optics::AiryParams& a) {
   const double zero = a.first_zero_px();
   if (!(zero >= 0.01 && zero <= kMaxPsfWidthPx))
     t.fail(t.has("aperture_mm") ? "aperture_mm" : "wavelength_nm",
-           "puts the first Airy dark ring at " + io_num(zero) + " px (1.22 lambda N / pitch); it must be in [0.01, " +
-               io_num(kMaxPsfWidthPx) + "] px");
+           "puts the first Airy dark ring at " + num(zero) + " px (1.22 lambda N / pitch); it must be in [0.01, " +
+               num(kMaxPsfWidthPx) + "] px");
 }
 
 void load_blur(const ParamTable& t, const optics::AiryParams& optics_for_n, optics::DefocusParams& d) {
@@ -337,11 +337,11 @@ void load_detector(const ParamTable& t, detector::DetectorParams& d) {
   for (const char* k : {"background_e_per_px_s", "dark_current_e_per_s", "dsnu_e_per_s", "hot_pixel_rate_e_per_s",
                         "read_noise_e", "full_well_e"})
     if (const auto v = t.opt_double(k); v && *v > kMaxElectrons)
-      t.fail(k, "must be at most " + io_num(kMaxElectrons) + " e-, got " + io_num(*v));
+      t.fail(k, "must be at most " + num(kMaxElectrons) + " e-, got " + num(*v));
   if (const auto g = t.opt_double("gain_e_per_dn"); g && (*g < 1e-6 || *g > 1e9))
-    t.fail("gain_e_per_dn", "must be in [1e-06, 1e+09] e-/DN, got " + io_num(*g));
+    t.fail("gain_e_per_dn", "must be in [1e-06, 1e+09] e-/DN, got " + num(*g));
   if (const auto b = t.opt_double("bias_dn"); b && *b > 65535)
-    t.fail("bias_dn", "must be at most 65535 DN (the 16-bit ADC range), got " + io_num(*b));
+    t.fail("bias_dn", "must be at most 65535 DN (the 16-bit ADC range), got " + num(*b));
 }
 
 StarSpec load_star(const ParamTable& t, std::int64_t id, const Scenario& s, const optics::Camera& cam,
@@ -364,8 +364,8 @@ StarSpec load_star(const ParamTable& t, std::int64_t id, const Scenario& s, cons
       if (std::abs(*t.opt_double(k)) >= 89.0) t.fail(k, "field angles must be within +-89 deg");
     const optics::PixelPosition p = cam.project(*st.field_x_deg, *st.field_y_deg);
     if (!(std::abs(p.x_px) <= kMaxPositionPx && std::abs(p.y_px) <= kMaxPositionPx))
-      t.fail("field_x_deg", "projects to pixel (" + io_num(p.x_px) + ", " + io_num(p.y_px) + "), more than " +
-                                io_num(kMaxPositionPx) + " px from the frame");
+      t.fail("field_x_deg", "projects to pixel (" + num(p.x_px) + ", " + num(p.y_px) + "), more than " +
+                                num(kMaxPositionPx) + " px from the frame");
   }
   st.magnitude = t.opt_double_in("magnitude", -30.0, 40.0, "mag");
   st.electrons = t.opt_double_in("electrons", 0.0, kMaxElectrons, "e-");
@@ -374,7 +374,7 @@ StarSpec load_star(const ParamTable& t, std::int64_t id, const Scenario& s, cons
   if (st.magnitude) {
     const double e = optics::Photometry(s.photometry).electrons(*st.magnitude, s.exposure_s);
     if (!(e <= kMaxElectrons))
-      t.fail("magnitude", "gives " + io_num(e) + " e- per exposure, more than " + io_num(kMaxElectrons));
+      t.fail("magnitude", "gives " + num(e) + " e- per exposure, more than " + num(kMaxElectrons));
   }
   if (t.has_table("psf")) st.psf = load_psf(t.sub("psf"), s, base_dir);
   return st;

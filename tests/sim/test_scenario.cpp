@@ -186,3 +186,15 @@ TEST_CASE("Every scenario shipped in scenarios/ loads without error", "[scenario
   }
   CHECK(n >= 2);
 }
+
+TEST_CASE("A tabulated PSF table of more than 8192 samples per side is refused, naming the file", "[scenario][psf]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(STARSIM_BINARY_DIR) / "tests" / "sim" / "scratch" / "tabulated_big";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  ImageF table(8193, 2, 1.0f);
+  io::write_fits(dir / "wide.fits", table, io::FrameMeta{});
+  std::ofstream(dir / "s.toml") << kBase + "[psf]\nmodel = \"tabulated\"\nfile = \"wide.fits\"\n";
+  CHECK_THROWS_WITH(scene::load_scenario((dir / "s.toml").string()),
+                    Contains("'psf.file'") && Contains("wide.fits") && Contains("8192 x 8192"));
+}

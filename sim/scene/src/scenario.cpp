@@ -267,6 +267,9 @@ PsfSpec load_psf(const ParamTable& t, const Scenario& s, const std::string& base
     } catch (const InputError& e) {
       t.fail("file", e.what());
     }
+    if (img.width() > 8192 || img.height() > 8192)
+      t.fail("file", path.string() + " is " + std::to_string(img.width()) + " x " + std::to_string(img.height()) +
+                         " samples; a PSF table may have at most 8192 x 8192");
     auto table = std::make_shared<ImageD>(convert<double>(img));
     table->set_origin(0, 0);
     p.table = table;

@@ -243,19 +243,24 @@ def test_signals():
     out = os.path.join(d, "out")
     s = os.path.join(d, "s.toml")
     write(s, RENDER.format(frames=200, seed=9))
+    rng = random.Random(7)
+    trials = 0
     for sig, code in ((signal.SIGINT, 130), (signal.SIGTERM, 143), (signal.SIGHUP, 129)):
-        p = subprocess.Popen([CLI, "render", s, "--out", out], cwd=d, stderr=subprocess.PIPE,
-                             stdout=subprocess.DEVNULL, text=True)
-        check(wait_for_staging(out, p), f"signals: {sig.name}: run never started staging")
-        time.sleep(0.2)
-        p.send_signal(sig)
-        err = p.communicate(timeout=20)[1]
-        check(p.returncode == code, f"signals: {sig.name}: exit {p.returncode}, want {code}")
-        lines = [l for l in err.splitlines() if l.strip()]
-        check(len(lines) == 1 and "interrupted" in lines[0], f"signals: {sig.name}: stderr {err!r}")
-        check(not os.path.exists(out), f"signals: {sig.name}: the output folder exists")
-        check(siblings(out) == [], f"signals: {sig.name}: leftovers: {siblings(out)}")
-    print("signals: SIGINT/SIGTERM/SIGHUP exit 130/143/129 with one line and no partial output")
+        for trial in range(6):  # at random moments of the first frames, while files are being written
+            p = subprocess.Popen([CLI, "render", s, "--out", out], cwd=d, stderr=subprocess.PIPE,
+                                 stdout=subprocess.DEVNULL, text=True)
+            check(wait_for_staging(out, p), f"signals: {sig.name}: run never started staging")
+            time.sleep(rng.uniform(0.0, 0.3))
+            p.send_signal(sig)
+            err = p.communicate(timeout=20)[1]
+            check(p.returncode == code, f"signals: {sig.name} {trial}: exit {p.returncode}, want {code}")
+            lines = [l for l in err.splitlines() if l.strip()]
+            check(len(lines) == 1 and "interrupted" in lines[0], f"signals: {sig.name} {trial}: stderr {err!r}")
+            check(not os.path.exists(out), f"signals: {sig.name} {trial}: the output folder exists")
+            check(siblings(out) == [], f"signals: {sig.name} {trial}: leftovers: {siblings(out)}")
+            trials += 1
+    print(f"signals: {trials} SIGINT/SIGTERM/SIGHUP at random moments: exit 130/143/129 with one line, "
+          "no partial output, no staging or lock left")
 
 
 def same_tree(a, b):

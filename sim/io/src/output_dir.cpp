@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <list>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -47,12 +48,19 @@ fs::path temp_sibling(const fs::path& target) {
   throw OutputError(p.string() + ": " + reason);
 }
 
-// Registry of live OutputDirs, for abandon_all_outputs().
-struct Live {
+}  // namespace
+
+// Registry of live OutputDirs and write_atomic temporaries, for
+// abandon_all_outputs(). An entry exists exactly while its lock is held.
+struct OutputDir::Live {
   fs::path staging, lock;
 };
-std::mutex g_mutex;             // guards g_live and every commit's folder exchange
-std::vector<Live*> g_live;
+
+namespace {
+
+std::mutex g_mutex;                  // guards the registry and every commit's folder exchange
+std::list<OutputDir::Live> g_live;   // stable addresses
+std::set<fs::path> g_temps;          // write_atomic temporaries being written
 
 // The parent folder of a target ("." for a bare name).
 fs::path parent_of(const fs::path& target) {
@@ -116,15 +124,26 @@ void write_atomic(const fs::path& target, const std::function<void(const fs::pat
   if (!fs::is_directory(dir, ec)) fail_input(target, "cannot write: folder '" + dir.string() + "' does not exist");
   if (fs::is_directory(target, ec)) fail_input(target, "cannot write: a folder of that name exists");
   const fs::path tmp = temp_sibling(target);
+  {
+    std::lock_guard<std::mutex> g(g_mutex);  // an interrupt removes it
+    g_temps.insert(tmp);
+  }
+  auto forget = [&] {
+    std::lock_guard<std::mutex> g(g_mutex);
+    g_temps.erase(tmp);
+  };
   try {
     write(tmp);
     if (!fs::exists(tmp, ec)) fail_output(target, "cannot write: the writer produced no file");
     fs::rename(tmp, target);
+    forget();
   } catch (const fs::filesystem_error& e) {
     fs::remove(tmp, ec);
+    forget();
     fail_output(target, std::string("cannot write: ") + e.code().message());
   } catch (...) {
     fs::remove(tmp, ec);
+    forget();
     throw;
   }
 }
@@ -187,27 +206,41 @@ OutputDir::OutputDir(fs::path target, OutputOptions options) : target_(std::move
   if (!fs::is_directory(parent, ec)) fail_input(parent, "not a folder: cannot hold the output folder");
 
   // Lock (see the header): retried if the file we locked was unlinked meanwhile.
+  // The registry mutex is held from the lock file's creation to its
+  // registration, so an interrupt either sees the lock registered or no file.
   lock_path_ = parent / sibling(target_, "lock");
-  while (true) {
-    const int fd = ::open(lock_path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
-    if (fd < 0) {
-      const std::string reason = std::strerror(errno);
-      release();
-      fail_output(target_, "cannot create the output lock " + lock_path_.string() + ": " + reason);
-    }
-    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-      const int e = errno;
+  std::string lock_error;
+  bool in_use = false;
+  {
+    std::lock_guard<std::mutex> g(g_mutex);
+    while (true) {
+      const int fd = ::open(lock_path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+      if (fd < 0) {
+        lock_error = "cannot create the output lock " + lock_path_.string() + ": " + std::strerror(errno);
+        break;
+      }
+      if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        const int e = errno;
+        ::close(fd);
+        in_use = e == EWOULDBLOCK;
+        lock_error = std::string("cannot lock the output folder: ") + std::strerror(e);
+        break;
+      }
+      struct stat a{}, b{};
+      if (::fstat(fd, &a) == 0 && ::stat(lock_path_.c_str(), &b) == 0 && a.st_dev == b.st_dev &&
+          a.st_ino == b.st_ino) {
+        lock_fd_ = fd;
+        g_live.push_back({{}, lock_path_});
+        live_ = &g_live.back();
+        break;
+      }
       ::close(fd);
-      release();
-      if (e == EWOULDBLOCK) fail_input(target_, "output folder in use by another starsim run (lock " + lock_path_.string() + ")");
-      fail_output(target_, std::string("cannot lock the output folder: ") + std::strerror(e));
     }
-    struct stat a{}, b{};
-    if (::fstat(fd, &a) == 0 && ::stat(lock_path_.c_str(), &b) == 0 && a.st_dev == b.st_dev && a.st_ino == b.st_ino) {
-      lock_fd_ = fd;
-      break;
-    }
-    ::close(fd);
+  }
+  if (lock_fd_ < 0) {
+    release();
+    if (in_use) fail_input(target_, "output folder in use by another starsim run (lock " + lock_path_.string() + ")");
+    fail_output(target_, lock_error);
   }
 
   // With the lock held, hidden siblings of the target are leftovers of a killed run.
@@ -224,27 +257,27 @@ OutputDir::OutputDir(fs::path target, OutputOptions options) : target_(std::move
   }
 
   std::string templ = (parent / (stale + "XXXXXX")).string();
-  if (::mkdtemp(templ.data()) == nullptr) {
-    const std::string reason = std::strerror(errno);
+  std::string reason;
+  {
+    std::lock_guard<std::mutex> g(g_mutex);  // created and registered as one step
+    if (::mkdtemp(templ.data()) == nullptr) reason = std::strerror(errno);
+    else live_->staging = staging_ = templ;
+  }
+  if (!reason.empty()) {
     release();
     fail_output(target_, "output folder is not writable: " + reason);
   }
-  staging_ = templ;
   const mode_t mask = ::umask(0);
   ::umask(mask);
   ::chmod(staging_.c_str(), 0777 & ~mask);  // mkdtemp makes 0700; a run folder is an ordinary folder
-  std::lock_guard<std::mutex> g(g_mutex);
-  g_live.push_back(new Live{staging_, lock_path_});
 }
 
 void OutputDir::release() noexcept {
   std::lock_guard<std::mutex> g(g_mutex);
-  for (auto it = g_live.begin(); it != g_live.end(); ++it)
-    if ((*it)->lock == lock_path_) {
-      delete *it;
-      g_live.erase(it);
-      break;
-    }
+  if (live_) {
+    g_live.remove_if([this](const Live& l) { return &l == live_; });
+    live_ = nullptr;
+  }
   if (!committed_ && !staging_.empty()) remove_tree(staging_);
   if (lock_fd_ >= 0) {
     ::unlink(lock_path_.c_str());  // before unlocking: a waiter re-checks the inode
@@ -266,11 +299,15 @@ fs::path OutputDir::path(std::string_view relative) const {
   for (const auto& part : rel)
     if (part == "..") throw std::invalid_argument("OutputDir::path: '" + std::string(relative) + "' leaves the folder");
   if (rel == fs::path(kRunManifest)) throw std::invalid_argument("OutputDir::path: the manifest is written by commit()");
-  const fs::path p = staging_ / rel;
+  // Sub-folders are created inside the staging folder only: if an interrupt
+  // has already removed it, this fails instead of creating it again.
   std::error_code ec;
-  fs::create_directories(p.parent_path(), ec);
-  if (ec) fail_output(target_ / rel, "cannot create folder: " + ec.message());
-  return p;
+  fs::path d = staging_;
+  for (auto it = rel.begin(); std::next(it) != rel.end(); ++it) {
+    d /= *it;
+    if (!fs::create_directory(d, ec) && ec) fail_output(target_ / rel, "cannot create folder: " + ec.message());
+  }
+  return staging_ / rel;
 }
 
 void OutputDir::commit() {
@@ -311,8 +348,7 @@ void OutputDir::commit() {
   }
   committed_ = true;
   // The staging path now holds the previous run (or nothing): delete it.
-  for (Live* l : g_live)
-    if (l->lock == lock_path_) l->staging = staging_;
+  live_->staging = staging_;
   g.unlock();
   remove_tree(staging_);
 }
@@ -320,16 +356,19 @@ void OutputDir::commit() {
 void abandon_all_outputs() noexcept {
   // Never unlocked: the caller exits right after, and no commit may start.
   g_mutex.lock();
-  for (Live* l : g_live) {
-    // Rename first, so writers still running cannot create files under the old name.
-    const fs::path trash = l->staging.string() + "-abandoned";
-    const fs::path& victim = ::rename(l->staging.c_str(), trash.c_str()) == 0 ? trash : l->staging;
-    for (int i = 0; i < 5; ++i) {
-      remove_tree(victim);
-      std::error_code ec;
-      if (!fs::exists(victim, ec)) break;
+  for (const fs::path& t : g_temps) ::unlink(t.c_str());
+  for (const OutputDir::Live& l : g_live) {
+    if (!l.staging.empty()) {
+      // Rename first, so writers still running cannot create files under the old name.
+      const fs::path trash = l.staging.string() + "-abandoned";
+      const fs::path& victim = ::rename(l.staging.c_str(), trash.c_str()) == 0 ? trash : l.staging;
+      for (int i = 0; i < 5; ++i) {
+        remove_tree(victim);
+        std::error_code ec;
+        if (!fs::exists(victim, ec)) break;
+      }
     }
-    ::unlink(l->lock.c_str());
+    ::unlink(l.lock.c_str());
   }
 }
 

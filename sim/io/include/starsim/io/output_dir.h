@@ -80,11 +80,14 @@ class OutputDir {
   void commit();
   bool committed() const { return committed_; }
 
+  struct Live;  // registry entry for abandon_all_outputs() (output_dir.cpp)
+
  private:
   std::filesystem::path target_, staging_, lock_path_;
   std::vector<std::filesystem::path> made_parents_;  // created by us, deepest last
   OutputOptions options_;
   int lock_fd_ = -1;
+  Live* live_ = nullptr;
   bool committed_ = false;
   void release() noexcept;
 };

@@ -146,13 +146,7 @@ std::string lower_extension(const fs::path& p) {
   return e;
 }
 
-void require_readable_file(const fs::path& p) {
-  std::error_code ec;
-  const auto st = fs::status(p, ec);
-  if (!fs::exists(st)) fail(p, "cannot read: file does not exist");
-  if (fs::is_directory(st)) fail(p, "cannot read: it is a folder, not a file");
-  if (!fs::is_regular_file(st)) fail(p, "cannot read: not a regular file (a FIFO, device or socket)");
-}
+void require_readable_file(const fs::path& p) { require_regular_file(p, "frame"); }
 
 void check_image_size(const fs::path& p, long long width, long long height, double bytes_per_pixel) {
   if (width < 1 || height < 1 || width > 65536 || height > 65536)

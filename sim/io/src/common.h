@@ -42,8 +42,9 @@ FrameMeta meta_from_attributes(const std::filesystem::path& p,
 
 // Lower-case extension including the dot (".fits").
 std::string lower_extension(const std::filesystem::path& p);
-// Throws InputError "p: cannot read: file does not exist" (or "is a folder",
-// "not a regular file": a FIFO or device is never opened, so it cannot block).
+// Throws InputError "p: cannot read frame: file does not exist" (or "it is a
+// folder", "it is a FIFO ...": a FIFO or device is never opened, so it cannot
+// block); starsim::require_regular_file (core/limits.h).
 void require_readable_file(const std::filesystem::path& p);
 // Throws InputError unless a width x height image (1..65536 px per side)
 // needing bytes_per_pixel fits in this process's memory (core/limits.h).

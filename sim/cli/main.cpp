@@ -28,6 +28,7 @@
 #include "starsim/experiments/microstep_scenario.h"
 #include "starsim/io/output_dir.h"
 #include "starsim/render/render_job.h"
+#include "starsim/scene/overrides.h"
 #include "starsim/scene/scenario.h"
 
 #ifndef STARSIM_VERSION
@@ -184,6 +185,13 @@ int main(int argc, char** argv) {
   std::optional<std::string> formats, seed_text;
   std::optional<int> frames;
   bool force = false, print_default = false;
+  std::vector<std::string> sets;
+  auto set_option = [&](CLI::App* a) {
+    a->add_option("--set", sets,
+                  "override a scenario key, validated like the file: KEY=VALUE (a TOML value; a bare word is a "
+                  "string), e.g. --set psf.sigma_px=1.2 --set 'microstep.run[name=edge_x].tilt_deg=7'; repeatable")
+        ->take_all();
+  };
   render->add_option("scenario", scenario_path, "scenario TOML file (default: the embedded default scenario)");
   render->add_option("--out", out_dir, "output folder (replaced as a whole by the new run)");
   render->add_option("--frames", frames, "number of frames (overrides scene.frames)")->check(CLI::Range(1, 1000000));
@@ -191,6 +199,7 @@ int main(int argc, char** argv) {
   render->add_option("--format", formats, "comma-separated subset of exr,png,fits (default: all three)");
   render->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
   render->add_flag("--print-default", print_default, "print the embedded default scenario and exit");
+  set_option(render);
   common(render);
 
   // microstep
@@ -201,6 +210,7 @@ int main(int argc, char** argv) {
   micro->add_option("--out", micro_out, "output folder (replaced as a whole by the new run)");
   micro->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
   micro->add_flag("--print-default", print_default, "print the embedded paper scenario and exit");
+  set_option(micro);
   common(micro);
 
   // compensate
@@ -237,6 +247,8 @@ int main(int argc, char** argv) {
     limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                   std::size_t(threads));
   try {
+    std::vector<starsim::scene::Override> overrides;
+    for (const auto& a : sets) overrides.push_back(starsim::scene::parse_override(a));
     if (*render) {
       if (print_default) {
         std::cout << starsim::scene::default_scenario_text();
@@ -250,8 +262,8 @@ int main(int argc, char** argv) {
       if (formats) opt.formats = split_formats(*formats);
       opt.force = force;
       opt.monitor = console.monitor("render");
-      const auto scn = scenario_path.empty() ? starsim::scene::default_scenario()
-                                             : starsim::scene::load_scenario(scenario_path);
+      const auto scn = scenario_path.empty() ? starsim::scene::default_scenario(overrides)
+                                             : starsim::scene::load_scenario(scenario_path, overrides);
       const std::string summary = starsim::render::run_render(scn, opt);
       console.finish();
       out(summary);
@@ -262,8 +274,8 @@ int main(int argc, char** argv) {
         return 0;
       }
       if (micro_out.empty()) throw starsim::InputError("microstep: --out FOLDER is required");
-      const auto scn = micro_scenario.empty() ? starsim::experiments::default_microstep_scenario()
-                                              : starsim::experiments::load_microstep_scenario(micro_scenario);
+      const auto scn = micro_scenario.empty() ? starsim::experiments::default_microstep_scenario(overrides)
+                                              : starsim::experiments::load_microstep_scenario(micro_scenario, overrides);
       starsim::experiments::MicrostepOptions opt;
       opt.force = force;
       opt.monitor = console.monitor("microstep");

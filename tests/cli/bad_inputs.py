@@ -148,7 +148,8 @@ def build_case(case, work):
         text = case["text"] if "text" in case else render_toml(doc) + case.get("append", "")
         with open(os.path.join(work, "s.toml"), "w") as f:
             f.write(text)
-        args.append("s.toml")
+        if "s.toml" not in case.get("args", []):
+            args.append("s.toml")
     args += case.get("args", ["--out", "out"] if command in ("render", "microstep") else [])
     return args
 

@@ -304,7 +304,15 @@ def test_reproducible():
     check(r1.returncode == 0 and r2.returncode == 0, "reproducible: default render failed")
     check(same_tree(os.path.join(d, "default-1"), os.path.join(d, "default-2")) == [],
           "reproducible: default render differs between runs")
-    print("reproducible: render and microstep folders byte-identical across reruns and --threads 1 / 2")
+    # A run with --set records the effective scenario, which reproduces it byte for byte.
+    r1 = run(["render", "--out", os.path.join(d, "set-1"), "-q", "--set", "psf.sigma_px=1.3",
+              "--set", "star[2].electrons=5e4"], d)
+    r2 = run(["render", os.path.join(d, "set-1", "scenario.toml"), "--out", os.path.join(d, "set-2"), "-q"], d)
+    check(r1.returncode == 0 and r2.returncode == 0, f"reproducible: --set render failed: {r1.stderr}{r2.stderr}")
+    check(same_tree(os.path.join(d, "set-1"), os.path.join(d, "set-2")) == [],
+          "reproducible: the recorded scenario of a --set run does not reproduce it")
+    print("reproducible: render and microstep folders byte-identical across reruns and --threads 1 / 2; "
+          "a --set run's scenario.toml reproduces it")
 
 
 def test_progress():

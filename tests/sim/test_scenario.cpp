@@ -198,3 +198,70 @@ TEST_CASE("A tabulated PSF table of more than 8192 samples per side is refused, 
   CHECK_THROWS_WITH(scene::load_scenario((dir / "s.toml").string()),
                     Contains("'psf.file'") && Contains("wide.fits") && Contains("8192 x 8192"));
 }
+
+namespace {
+std::string override_error(const std::string& text, const std::vector<std::string>& sets) {
+  std::vector<scene::Override> o;
+  try {
+    for (const auto& s : sets) o.push_back(scene::parse_override(s));
+    scene::parse_scenario(text, "s.toml", ".", o);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+scene::Scenario with(const std::string& text, const std::vector<std::string>& sets) {
+  std::vector<scene::Override> o;
+  for (const auto& s : sets) o.push_back(scene::parse_override(s));
+  return scene::parse_scenario(text, "s.toml", ".", o);
+}
+const std::string kStars = kBase + "[psf]\nsigma_px = 0.8\n[[star]]\nid = 5\nx_px = 10\ny_px = 10\nelectrons = 100\n"
+                                   "[[star]]\nid = 9\nx_px = 20\ny_px = 20\nelectrons = 200\n";
+}  // namespace
+
+TEST_CASE("Overrides (--set) change any key, with array selectors by index and by value, a later one winning",
+          "[scenario][overrides]") {
+  const auto s = with(kStars, {"psf.sigma_px=1.25", "star[1].electrons=5e4", "star[id=5].x_px=12.5",
+                               "psf.quadrature.order=4", "detector.read_noise_e=3", "detector.read_noise_e=7",
+                               "psf.model=gaussian"});
+  CHECK(s.psf.gaussian.sigma_x_px == 1.25);
+  CHECK(*s.stars[1].electrons == 5e4);
+  CHECK(*s.stars[0].x_px == 12.5);
+  CHECK(s.psf.quadrature.order == 4);              // a table the file does not have is created
+  CHECK(s.detector.noise.read_noise_e == 7.0);     // the later override wins
+  CHECK(s.psf.model == scene::PsfModel::Gaussian); // a bare word is a string
+  // The run records the effective document, which loads to the same scenario.
+  const auto again = scene::parse_scenario(s.text, "again.toml");
+  CHECK(again.psf.gaussian.sigma_x_px == 1.25);
+  CHECK(*again.stars[0].x_px == 12.5);
+  CHECK(again.detector.noise.read_noise_e == 7.0);
+  // Without overrides the text is the file's own.
+  CHECK(with(kStars, {}).text == kStars);
+}
+
+TEST_CASE("Override (--set) values are validated exactly like keys in the file, and messages name the override",
+          "[scenario][overrides]") {
+  using Catch::Matchers::StartsWith;
+  CHECK_THAT(override_error(kStars, {"psf.sigma_px=1e300"}),
+             StartsWith("--set psf.sigma_px=1e300: key 'psf.sigma_px':") && Contains("1000 px"));
+  CHECK_THAT(override_error(kStars, {"psf.quadrature.order=4294967304"}),
+             StartsWith("--set psf.quadrature.order=4294967304: key 'psf.quadrature.order'") && Contains("1..64"));
+  CHECK_THAT(override_error(kStars, {"psf.sigma_px=wide"}), Contains("'psf.sigma_px'") && Contains("expected a number"));
+  CHECK_THAT(override_error(kStars, {"psf.sigmaa_px=1"}),
+             StartsWith("--set psf.sigmaa_px=1: key 'psf.sigmaa_px': unknown key"));
+  CHECK_THAT(override_error(kStars, {"microstep.positions=5"}),
+             StartsWith("--set microstep.positions=5: section [microstep]") && Contains("not read by starsim render"));
+  CHECK_THAT(override_error(kStars, {"star[id=7].x_px=1"}),
+             Contains("no [[star]] has id = 7") && Contains("5, 9"));
+  CHECK_THAT(override_error(kStars, {"star[2].x_px=1"}), Contains("indices are 0..1"));
+  CHECK_THAT(override_error(kStars, {"psf.sigma_px.x=1"}), Contains("'psf.sigma_px' is a number, not a table"));
+  CHECK_THAT(override_error(kStars, {"star[0]=1"}), Contains("needs a key after the selector"));
+  CHECK_THAT(override_error(kStars, {"sigma"}), Contains("expected KEY=VALUE"));
+  CHECK_THAT(override_error(kStars, {"=3"}), Contains("expected KEY=VALUE"));
+  CHECK_THAT(override_error(kStars, {"psf..sigma_px=1"}), Contains("not a key name"));
+  CHECK_THAT(override_error(kBase, {"star[0].x_px=1"}), Contains("no [[star]] tables"));
+  // A value with an '=' in it, and a selector value with one.
+  CHECK(with(kStars, {"psf.model=gaussian"}).psf.model == scene::PsfModel::Gaussian);
+  CHECK(scene::parse_override("a[name=x=y].b=c=d").key == "a[name=x=y].b");
+  CHECK(scene::parse_override("a[name=x=y].b=c=d").value == "c=d");
+}

@@ -333,13 +333,14 @@ RunAxes run_axes(const RunSpec& r) {
 }
 
 MicrostepScenario parse_microstep_scenario(const std::string& text, const std::string& file_name,
-                                           const std::string& base_dir) {
-  const toml::table doc = scene::parse_toml(text, file_name);
-  const ParamTable root(doc, file_name);
+                                           const std::string& base_dir,
+                                           const std::vector<scene::Override>& overrides) {
+  const scene::Document doc = scene::make_document(text, file_name, overrides);
+  const ParamTable root(doc.root, file_name, doc.origins);
   root.set_driver("starsim microstep", scene::all_sections());
   MicrostepScenario s;
   s.base_dir = base_dir;
-  s.base = scene::parse_scenario_tables(root, text, file_name, base_dir);
+  s.base = scene::parse_scenario_tables(root, doc.text, file_name, base_dir);
   if (root.has("star"))
     root.fail("star", "a micro-step scenario has one star, set by [microstep] electrons or magnitude: remove [[star]]");
   if (root.sub("scene").has("frames"))
@@ -363,10 +364,10 @@ MicrostepScenario parse_microstep_scenario(const std::string& text, const std::s
   return s;
 }
 
-MicrostepScenario load_microstep_scenario(const std::string& path) {
+MicrostepScenario load_microstep_scenario(const std::string& path, const std::vector<scene::Override>& overrides) {
   const std::filesystem::path p(path);
   return parse_microstep_scenario(scene::read_scenario_text(path), path,
-                                  p.has_parent_path() ? p.parent_path().string() : ".");
+                                  p.has_parent_path() ? p.parent_path().string() : ".", overrides);
 }
 
 }  // namespace starsim::experiments

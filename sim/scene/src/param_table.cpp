@@ -51,23 +51,25 @@ toml::table parse_toml(const std::string& text, const std::string& file) {
   }
 }
 
-ParamTable::ParamTable(const toml::table& root, std::string file)
+ParamTable::ParamTable(const toml::table& root, std::string file, std::map<const toml::node*, std::string> origins)
     : tbl_(&root), path_(), ctx_(std::make_shared<Context>()) {
   ctx_->file = std::move(file);
+  ctx_->origins = std::move(origins);
+}
+
+std::string ParamTable::origin_of(const toml::node& n, std::size_t line) const {
+  if (const auto it = ctx_->origins.find(&n); it != ctx_->origins.end()) return it->second;
+  return line > 0 ? ctx_->file + ":" + std::to_string(line) : ctx_->file;
 }
 
 std::string ParamTable::qualified(const std::string& key) const {
   return path_.empty() ? key : path_ + "." + key;
 }
 
-std::size_t ParamTable::line_of(const std::string& key) const {
-  if (const toml::node* n = tbl_->get(key)) return n->source().begin.line;
-  return tbl_->source().begin.line;
-}
-
 std::string ParamTable::where(const std::string& key) const {
-  const std::size_t line = key.empty() ? tbl_->source().begin.line : line_of(key);
-  return line > 0 ? ctx_->file + ":" + std::to_string(line) : ctx_->file;
+  const toml::node* n = key.empty() ? nullptr : tbl_->get(key);
+  if (n) return origin_of(*n, n->source().begin.line);
+  return origin_of(*tbl_, tbl_->source().begin.line);
 }
 
 void ParamTable::fail(const std::string& key, const std::string& reason) const {
@@ -83,7 +85,7 @@ void ParamTable::fail(const std::string& key, const std::string& reason) const {
     if (it != ctx_->known.end()) cands.insert(cands.end(), it->second.begin(), it->second.end());
     for (const auto& c : cands)
       if (!tbl_->contains(c) && edit_distance(name, c) <= 2) {
-        hint = " (line " + std::to_string(k.source().begin.line) + " has the unknown key '" + name +
+        hint = " (" + origin_of(v, k.source().begin.line) + " has the unknown key '" + name +
                "': did you mean '" + c + "'?)";
         break;
       }
@@ -281,13 +283,16 @@ void ParamTable::check_table(const toml::table& t, const std::string& path) cons
       const bool asked = it != ctx_->known.end() && it->second.count(key);
       std::string best;
       std::size_t best_d = 4;  // suggest keys within edit distance 3
+      // A misspelt override of a key the file has: suggest that key too.
+      const bool overridden = ctx_->origins.count(&v) > 0;
       auto consider = [&](const std::string& cand) {
-        if (const std::size_t d = edit_distance(key, cand); d < best_d && !t.contains(cand)) best_d = d, best = cand;
+        if (const std::size_t d = edit_distance(key, cand); d < best_d && (overridden || !t.contains(cand)))
+          best_d = d, best = cand;
       };
       if (it != ctx_->known.end())
         for (const auto& cand : it->second) consider(cand);
       if (path.empty() && v.is_table() && !asked) {  // a whole section
-        os << ctx_->file << ":" << k.source().begin.line << ": section [" << key << "]: ";
+        os << origin_of(v, k.source().begin.line) << ": section [" << key << "]: ";
         if (std::find(ctx_->sections.begin(), ctx_->sections.end(), key) != ctx_->sections.end()) {
           os << "not read by " << ctx_->driver << " (remove it, or run the command that uses it)";
         } else {
@@ -297,7 +302,7 @@ void ParamTable::check_table(const toml::table& t, const std::string& path) cons
         }
         throw InputError(os.str());
       }
-      os << ctx_->file << ":" << k.source().begin.line << ": key '" << q << "': unknown key";
+      os << origin_of(v, k.source().begin.line) << ": key '" << q << "': unknown key";
       if (!best.empty()) os << " (did you mean '" << best << "'?)";
       else if (it == ctx_->known.end() || it->second.empty()) os << " (this table takes no parameters here)";
       throw InputError(os.str());

@@ -10,6 +10,7 @@
 #include "starsim/core/error.h"
 #include "starsim/core/limits.h"
 #include "starsim/io/frames.h"
+#include "starsim/scene/overrides.h"
 #include "starsim/scene/param_table.h"
 
 namespace starsim::scene {
@@ -392,11 +393,20 @@ const std::vector<std::string>& all_sections() {
   return s;
 }
 
-Scenario parse_scenario(const std::string& text, const std::string& file_name, const std::string& base_dir) {
-  const toml::table root = parse_toml(text, file_name);
-  const ParamTable t(root, file_name);
+Document make_document(const std::string& text, const std::string& file_name, const std::vector<Override>& overrides) {
+  Document d;
+  d.root = parse_toml(text, file_name);
+  d.origins = apply_overrides(d.root, overrides);
+  d.text = overrides.empty() ? text : to_toml_text(d.root);
+  return d;
+}
+
+Scenario parse_scenario(const std::string& text, const std::string& file_name, const std::string& base_dir,
+                        const std::vector<Override>& overrides) {
+  const Document doc = make_document(text, file_name, overrides);
+  const ParamTable t(doc.root, file_name, doc.origins);
   t.set_driver("starsim render", all_sections());
-  Scenario s = parse_scenario_tables(t, text, file_name, base_dir);
+  Scenario s = parse_scenario_tables(t, doc.text, file_name, base_dir);
 
   const ParamTable sc = t.sub("scene");
   s.frames = int(sc.get_int_in("frames", s.frames, 1, 1000000));
@@ -458,9 +468,10 @@ Scenario parse_scenario_tables(const ParamTable& t, const std::string& text, con
 
 std::string read_scenario_text(const std::string& path) { return read_text_file(path, kMaxScenarioBytes, "scenario"); }
 
-Scenario load_scenario(const std::string& path) {
+Scenario load_scenario(const std::string& path, const std::vector<Override>& overrides) {
   const std::filesystem::path p(path);
-  return parse_scenario(read_scenario_text(path), path, p.has_parent_path() ? p.parent_path().string() : ".");
+  return parse_scenario(read_scenario_text(path), path, p.has_parent_path() ? p.parent_path().string() : ".",
+                        overrides);
 }
 
 }  // namespace starsim::scene

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "starsim/analysis/centroid_factory.h"
+#include "starsim/scene/overrides.h"
 #include "starsim/scene/scenario.h"
 
 namespace starsim::experiments {
@@ -136,13 +137,15 @@ struct MicrostepScenario {
   const RunSpec* find_run(const std::string& name) const;
 };
 
-// Parses and validates; InputError "FILE:LINE: key 'k': reason".
-MicrostepScenario load_microstep_scenario(const std::string& path);
+// Parses and validates; InputError "FILE:LINE: key 'k': reason". `overrides`
+// (--set, scene/overrides.h) are applied to the document first.
+MicrostepScenario load_microstep_scenario(const std::string& path, const std::vector<scene::Override>& overrides = {});
 MicrostepScenario parse_microstep_scenario(const std::string& text, const std::string& file_name,
-                                           const std::string& base_dir = ".");
+                                           const std::string& base_dir = ".",
+                                           const std::vector<scene::Override>& overrides = {});
 
 // The embedded paper scenario (scenarios/paper/hu2017.toml, compiled in).
-MicrostepScenario default_microstep_scenario();
+MicrostepScenario default_microstep_scenario(const std::vector<scene::Override>& overrides = {});
 const std::string& default_microstep_scenario_text();
 
 // Axes a run moves along (each analysed on its own, Hu 2017 section 3.1):

@@ -18,7 +18,9 @@ namespace starsim::scene {
 class ParamTable {
  public:
   // `file` is the name used in messages; `root` must outlive the ParamTable.
-  ParamTable(const toml::table& root, std::string file);
+  // `origins` names the nodes set by --set overrides (overrides.h): messages
+  // about them cite the override instead of FILE:LINE.
+  ParamTable(const toml::table& root, std::string file, std::map<const toml::node*, std::string> origins = {});
 
   bool has(const std::string& key) const;
 
@@ -76,6 +78,7 @@ class ParamTable {
   struct Context {
     std::string file;
     std::string driver = "this command";
+    std::map<const toml::node*, std::string> origins;
     std::vector<std::string> sections;
     std::set<const toml::node*> used;
     std::map<const toml::table*, std::set<std::string>> known;  // keys asked for, per table
@@ -83,7 +86,8 @@ class ParamTable {
   ParamTable(const toml::table* t, std::string path, std::shared_ptr<Context> ctx)
       : tbl_(t), path_(std::move(path)), ctx_(std::move(ctx)) {}
   const toml::node* lookup(const std::string& key) const;  // marks used
-  std::size_t line_of(const std::string& key) const;
+  // "FILE:LINE" of a node, or the override that set it.
+  std::string origin_of(const toml::node& n, std::size_t line) const;
   void check_table(const toml::table& t, const std::string& path) const;
 
   const toml::table* tbl_;

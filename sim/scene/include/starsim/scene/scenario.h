@@ -4,10 +4,13 @@
 // converted here) and validated with file/line messages. Nothing below sim
 // knows about TOML. The key reference is README.md, section "Scenario format".
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include <toml++/toml.h>
 
 #include "starsim/core/image.h"
 #include "starsim/detector/detector.h"
@@ -20,6 +23,7 @@
 #include "starsim/optics/polychromatic.h"
 #include "starsim/optics/psf.h"
 #include "starsim/optics/tabulated.h"
+#include "starsim/scene/overrides.h"
 
 namespace starsim::scene {
 
@@ -95,9 +99,11 @@ inline constexpr double kMaxPsfWidthPx = 1000.0;
 // Parses and validates a scenario for `starsim render`: the shared sections
 // below plus [output] and [[star]], and checks that a frame fits in memory.
 // InputError "FILE:LINE: key 'k': reason".
-Scenario load_scenario(const std::string& path);
-Scenario parse_scenario(const std::string& text, const std::string& file_name,
-                        const std::string& base_dir = ".");
+// `overrides` (--set, overrides.h) are applied to the document first; then
+// Scenario::text is the effective document as TOML.
+Scenario load_scenario(const std::string& path, const std::vector<Override>& overrides = {});
+Scenario parse_scenario(const std::string& text, const std::string& file_name, const std::string& base_dir = ".",
+                        const std::vector<Override>& overrides = {});
 // The sections every experiment shares ([scene] exposure_s and seed,
 // [camera], [photometry], [psf], [detector], [render]), without the final
 // root.check_unused(), for drivers that read further sections ([microstep],
@@ -108,8 +114,18 @@ Scenario parse_scenario_tables(const ParamTable& root, const std::string& text, 
 // The text of a scenario file (a regular file of at most kMaxScenarioBytes).
 std::string read_scenario_text(const std::string& path);
 
+// A scenario document ready for a loader: parsed, the overrides applied, and
+// the text to record (the file's text, or the effective document when
+// overrides were given).
+struct Document {
+  toml::table root;
+  std::map<const toml::node*, std::string> origins;
+  std::string text;
+};
+Document make_document(const std::string& text, const std::string& file_name, const std::vector<Override>& overrides);
+
 // The embedded default scenario (scenarios/default.toml, compiled in).
-Scenario default_scenario();
+Scenario default_scenario(const std::vector<Override>& overrides = {});
 const std::string& default_scenario_text();
 
 // Builds the PSF of a star at field angles (fx, fy) deg.

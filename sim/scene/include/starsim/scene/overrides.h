@@ -1,0 +1,46 @@
+#pragma once
+// Overrides of scenario keys from the command line (`--set KEY=VALUE`),
+// applied to the parsed TOML document before the normal loader runs, so an
+// override is validated exactly like the key written in the file (same
+// ranges, same "did you mean", same "not read by" for a whole section).
+//
+// KEY is a dotted path; a segment may select an element of an array of
+// tables by index or by the value of one of its keys:
+//   psf.sigma_px                           a key (tables on the way are created)
+//   psf.quadrature.order                   a key of a sub-table
+//   star[0].electrons                      the first [[star]]
+//   microstep.run[name=edge_x].tilt_deg    the [[microstep.run]] whose name is edge_x
+// VALUE is a TOML value (1.5, 3, true, "text", [1, 2]); anything that does
+// not parse as one is taken as a string, so --set psf.model=airy works.
+//
+// Messages about an overridden key name the override instead of FILE:LINE,
+// e.g. "--set psf.sigma_px=1e300: key 'psf.sigma_px': ...".
+#include <map>
+#include <string>
+#include <vector>
+
+#include <toml++/toml.h>
+
+namespace starsim::scene {
+
+struct Override {
+  std::string key;    // dotted path with optional [i] / [field=value] selectors
+  std::string value;  // the text after '='
+  std::string origin() const { return "--set " + key + "=" + value; }
+};
+
+// "KEY=VALUE" -> Override; InputError "--set 'ARG': ..." when malformed.
+Override parse_override(const std::string& arg);
+
+// Node -> the override that set it (for messages); ParamTable takes it.
+using Origins = std::map<const toml::node*, std::string>;
+
+// Applies the overrides in order (a later one wins). InputError
+// "--set KEY=VALUE: reason" for a selector that matches nothing, a path
+// through a value that is not a table, or a key that is missing after a selector.
+Origins apply_overrides(toml::table& doc, const std::vector<Override>& overrides);
+
+// The document as TOML text (what a run records when overrides were applied).
+std::string to_toml_text(const toml::table& doc);
+
+}  // namespace starsim::scene

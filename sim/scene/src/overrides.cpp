@@ -1,0 +1,196 @@
+#include "starsim/scene/overrides.h"
+
+#include <cctype>
+#include <sstream>
+
+#include "starsim/core/error.h"
+
+namespace starsim::scene {
+namespace {
+
+struct Segment {
+  std::string name;
+  bool select = false;      // [..] given
+  bool by_index = false;    // [i]
+  std::size_t index = 0;
+  std::string field, value; // [field=value]
+};
+
+bool valid_bare(const std::string& s) {
+  if (s.empty()) return false;
+  for (char c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-')) return false;
+  return true;
+}
+
+std::vector<Segment> parse_path(const Override& o) {
+  auto bad = [&](const std::string& why) -> void { throw InputError(o.origin() + ": " + why); };
+  std::vector<Segment> out;
+  std::size_t i = 0;
+  const std::string& k = o.key;
+  while (i <= k.size()) {
+    Segment s;
+    const std::size_t stop = k.find_first_of(".[", i);
+    s.name = k.substr(i, stop == std::string::npos ? std::string::npos : stop - i);
+    if (!valid_bare(s.name)) bad("'" + s.name + "' is not a key name (letters, digits, '_', '-')");
+    i = stop == std::string::npos ? k.size() : stop;
+    if (i < k.size() && k[i] == '[') {
+      const std::size_t close = k.find(']', i);
+      if (close == std::string::npos) bad("'[' without ']'");
+      const std::string sel = k.substr(i + 1, close - i - 1);
+      s.select = true;
+      const std::size_t eq = sel.find('=');
+      if (eq == std::string::npos) {
+        if (sel.empty() || sel.find_first_not_of("0123456789") != std::string::npos || sel.size() > 9)
+          bad("selector [" + sel + "] is neither an index [i] nor [key=value]");
+        s.by_index = true;
+        s.index = std::stoul(sel);
+      } else {
+        s.field = sel.substr(0, eq);
+        s.value = sel.substr(eq + 1);
+        if (!valid_bare(s.field)) bad("selector [" + sel + "]: '" + s.field + "' is not a key name");
+        if (s.value.size() >= 2 && s.value.front() == '"' && s.value.back() == '"')
+          s.value = s.value.substr(1, s.value.size() - 2);
+      }
+      i = close + 1;
+    }
+    out.push_back(s);
+    if (i >= k.size()) break;
+    if (k[i] != '.') bad("expected '.' after ']'");
+    ++i;
+    if (i == k.size()) bad("the key ends with '.'");
+  }
+  if (out.back().select) bad("a value needs a key after the selector [" + (out.back().by_index ? std::to_string(out.back().index) : out.back().field + "=" + out.back().value) + "]");
+  return out;
+}
+
+// The value as TOML ("1.5", "true", "[1, 2]", "\"x\""), else as a string.
+toml::table parse_value(const Override& o) {
+  try {
+    toml::table t = toml::parse("v = " + o.value, o.origin());
+    if (t.size() == 1 && t.contains("v")) return t;
+  } catch (const toml::parse_error&) {
+  }
+  toml::table t;
+  t.insert("v", o.value);
+  return t;
+}
+
+const char* kind(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a number";
+    case toml::node_type::boolean: return "a boolean";
+    default: return "a date/time";
+  }
+}
+
+// Does the element's `field` equal `value` (strings as text, numbers by value)?
+bool matches(const toml::table& t, const std::string& field, const std::string& value) {
+  const toml::node* n = t.get(field);
+  if (!n) return false;
+  if (auto s = n->as_string()) return s->get() == value;
+  if (n->is_number()) {
+    try {
+      std::size_t used = 0;
+      const double v = std::stod(value, &used);
+      return used == value.size() && n->value<double>() == v;
+    } catch (...) {
+      return false;
+    }
+  }
+  if (auto b = n->as_boolean()) return (value == "true" && b->get()) || (value == "false" && !b->get());
+  return false;
+}
+
+}  // namespace
+
+Override parse_override(const std::string& arg) {
+  const std::size_t eq = arg.find('=');
+  // The key may itself hold '=' inside a selector: split at the first '=' outside [].
+  std::size_t split = std::string::npos;
+  int depth = 0;
+  for (std::size_t i = 0; i < arg.size(); ++i) {
+    if (arg[i] == '[') ++depth;
+    else if (arg[i] == ']') --depth;
+    else if (arg[i] == '=' && depth == 0) {
+      split = i;
+      break;
+    }
+  }
+  if (eq == std::string::npos || split == std::string::npos || split == 0)
+    throw InputError("--set '" + arg + "': expected KEY=VALUE, e.g. --set psf.sigma_px=1.2");
+  return {arg.substr(0, split), arg.substr(split + 1)};
+}
+
+Origins apply_overrides(toml::table& doc, const std::vector<Override>& overrides) {
+  Origins origins;
+  for (const Override& o : overrides) {
+    const std::vector<Segment> path = parse_path(o);
+    toml::table* t = &doc;
+    std::string where;  // dotted path so far, for messages
+    for (std::size_t s = 0; s + 1 < path.size(); ++s) {
+      const Segment& seg = path[s];
+      where += (where.empty() ? "" : ".") + seg.name;
+      toml::node* n = t->get(seg.name);
+      if (!seg.select) {
+        if (!n) {
+          t->insert(seg.name, toml::table{});
+          n = t->get(seg.name);
+          origins[n] = o.origin();
+        }
+        if (!n->is_table())
+          throw InputError(o.origin() + ": '" + where + "' is " + kind(*n) + ", not a table");
+        t = n->as_table();
+        continue;
+      }
+      toml::array* a = n ? n->as_array() : nullptr;
+      if (!a || !a->is_array_of_tables() || a->empty())
+        throw InputError(o.origin() + ": the scenario has no [[" + where + "]] tables to select from");
+      toml::table* pick = nullptr;
+      if (seg.by_index) {
+        if (seg.index >= a->size())
+          throw InputError(o.origin() + ": [[" + where + "]] has " + std::to_string(a->size()) +
+                           " table(s); indices are 0.." + std::to_string(a->size() - 1));
+        pick = a->get(seg.index)->as_table();
+      } else {
+        std::string seen;
+        for (toml::node& e : *a) {
+          toml::table* et = e.as_table();
+          if (matches(*et, seg.field, seg.value)) {
+            if (pick)
+              throw InputError(o.origin() + ": more than one [[" + where + "]] has " + seg.field + " = " + seg.value);
+            pick = et;
+          }
+          if (const toml::node* f = et->get(seg.field)) {
+            std::ostringstream os;
+            f->visit([&](const auto& v) { os << v; });
+            seen += (seen.empty() ? "" : ", ") + os.str();
+          }
+        }
+        if (!pick)
+          throw InputError(o.origin() + ": no [[" + where + "]] has " + seg.field + " = " + seg.value +
+                           (seen.empty() ? " (none has that key)" : " (" + seg.field + ": " + seen + ")"));
+      }
+      where += seg.by_index ? "[" + std::to_string(seg.index) + "]" : "[" + seg.field + "=" + seg.value + "]";
+      t = pick;
+    }
+    const toml::table value = parse_value(o);
+    const std::string& key = path.back().name;
+    if (const toml::node* old = t->get(key)) origins.erase(old);  // about to be replaced
+    t->insert_or_assign(key, *value.get("v"));
+    origins[t->get(key)] = o.origin();
+  }
+  return origins;
+}
+
+std::string to_toml_text(const toml::table& doc) {
+  std::ostringstream os;
+  os << "# the scenario with the command line's --set overrides applied\n" << doc << "\n";
+  return os.str();
+}
+
+}  // namespace starsim::scene

@@ -75,11 +75,7 @@ MicrostepParams load_microstep(const ParamTable& t, const scene::Scenario& base)
   if (!e && !mag) t.fail("electrons", "the star needs electrons (per exposure) or magnitude");
   if (e) {
     if (!(*e > 0.0 && *e <= scene::kMaxElectrons))
-      t.fail("electrons", "must be in (0, 1e+15] e- per exposure, got " + [&] {
-               std::ostringstream os;
-               os << *e;
-               return os.str();
-             }());
+      t.fail("electrons", "must be in (0, 1e+15] e- per exposure, got " + scene::message_number(*e));
     m.electrons = *e;
     m.brightness_key = "microstep.electrons";
   } else {

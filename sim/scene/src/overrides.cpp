@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "starsim/core/error.h"
+#include "starsim/scene/param_table.h"
 
 namespace starsim::scene {
 namespace {
@@ -76,18 +77,6 @@ toml::table parse_value(const Override& o) {
   return t;
 }
 
-const char* kind(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a number";
-    case toml::node_type::boolean: return "a boolean";
-    default: return "a date/time";
-  }
-}
-
 // Does the element's `field` equal `value` (strings as text, numbers by value)?
 bool matches(const toml::table& t, const std::string& field, const std::string& value) {
   const toml::node* n = t.get(field);
@@ -143,7 +132,7 @@ Origins apply_overrides(toml::table& doc, const std::vector<Override>& overrides
           origins[n] = o.origin();
         }
         if (!n->is_table())
-          throw InputError(o.origin() + ": '" + where + "' is " + kind(*n) + ", not a table");
+          throw InputError(o.origin() + ": '" + where + "' is " + toml_type_name(*n) + ", not a table");
         t = n->as_table();
         continue;
       }
@@ -175,7 +164,9 @@ Origins apply_overrides(toml::table& doc, const std::vector<Override>& overrides
           throw InputError(o.origin() + ": no [[" + where + "]] has " + seg.field + " = " + seg.value +
                            (seen.empty() ? " (none has that key)" : " (" + seg.field + ": " + seen + ")"));
       }
-      where += seg.by_index ? "[" + std::to_string(seg.index) + "]" : "[" + seg.field + "=" + seg.value + "]";
+      where += '[';  // (appends: GCC 12 warns falsely on "[" + s)
+      where += seg.by_index ? std::to_string(seg.index) : seg.field + "=" + seg.value;
+      where += ']';
       t = pick;
     }
     const toml::table value = parse_value(o);

@@ -27,7 +27,9 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
   return d[b.size()];
 }
 
-const char* type_name(const toml::node& n) {
+}  // namespace
+
+const char* toml_type_name(const toml::node& n) {
   switch (n.type()) {
     case toml::node_type::table: return "a table";
     case toml::node_type::array: return "an array";
@@ -38,8 +40,6 @@ const char* type_name(const toml::node& n) {
     default: return "a date/time";
   }
 }
-
-}  // namespace
 
 toml::table parse_toml(const std::string& text, const std::string& file) {
   try {
@@ -111,7 +111,7 @@ std::optional<double> ParamTable::opt_double(const std::string& key) const {
   double v;
   if (auto f = n->as_floating_point()) v = f->get();
   else if (auto i = n->as_integer()) v = double(i->get());
-  else fail(key, std::string("expected a number, got ") + type_name(*n));
+  else fail(key, std::string("expected a number, got ") + toml_type_name(*n));
   if (!std::isfinite(v)) fail(key, "must be finite");
   return v;
 }
@@ -124,7 +124,7 @@ std::optional<long long> ParamTable::opt_int(const std::string& key) const {
   const toml::node* n = lookup(key);
   if (!n) return std::nullopt;
   if (auto i = n->as_integer()) return i->get();
-  fail(key, std::string("expected an integer, got ") + type_name(*n));
+  fail(key, std::string("expected an integer, got ") + toml_type_name(*n));
 }
 
 long long ParamTable::get_int(const std::string& key, long long def) const {
@@ -142,19 +142,17 @@ long long ParamTable::get_int_in(const std::string& key, long long def, long lon
   return opt_int_in(key, lo, hi).value_or(def);
 }
 
-namespace {
-std::string num(double v) {
+std::string message_number(double v) {
   std::ostringstream os;
   os << v;
   return os.str();
 }
-}  // namespace
 
 std::optional<double> ParamTable::opt_double_in(const std::string& key, double lo, double hi,
                                                 const std::string& unit) const {
   const auto v = opt_double(key);
   if (v && !(*v >= lo && *v <= hi))
-    fail(key, "must be in [" + num(lo) + ", " + num(hi) + "]" + (unit.empty() ? "" : " " + unit) + ", got " + num(*v));
+    fail(key, "must be in [" + message_number(lo) + ", " + message_number(hi) + "]" + (unit.empty() ? "" : " " + unit) + ", got " + message_number(*v));
   return v;
 }
 
@@ -167,14 +165,14 @@ bool ParamTable::get_bool(const std::string& key, bool def) const {
   const toml::node* n = lookup(key);
   if (!n) return def;
   if (auto b = n->as_boolean()) return b->get();
-  fail(key, std::string("expected true or false, got ") + type_name(*n));
+  fail(key, std::string("expected true or false, got ") + toml_type_name(*n));
 }
 
 std::optional<std::string> ParamTable::opt_string(const std::string& key) const {
   const toml::node* n = lookup(key);
   if (!n) return std::nullopt;
   if (auto s = n->as_string()) return s->get();
-  fail(key, std::string("expected a string, got ") + type_name(*n));
+  fail(key, std::string("expected a string, got ") + toml_type_name(*n));
 }
 
 std::string ParamTable::get_string(const std::string& key, const std::string& def) const {
@@ -197,12 +195,12 @@ std::optional<std::vector<double>> ParamTable::opt_doubles(const std::string& ke
   const toml::node* n = lookup(key);
   if (!n) return std::nullopt;
   const toml::array* a = n->as_array();
-  if (!a) fail(key, std::string("expected an array of numbers, got ") + type_name(*n));
+  if (!a) fail(key, std::string("expected an array of numbers, got ") + toml_type_name(*n));
   std::vector<double> out;
   for (const toml::node& e : *a) {
     if (auto f = e.as_floating_point()) out.push_back(f->get());
     else if (auto i = e.as_integer()) out.push_back(double(i->get()));
-    else fail(key, std::string("array element is ") + type_name(e) + ", expected a number");
+    else fail(key, std::string("array element is ") + toml_type_name(e) + ", expected a number");
     if (!std::isfinite(out.back())) fail(key, "array elements must be finite");
   }
   if (size > 0 && out.size() != size)
@@ -214,7 +212,7 @@ std::optional<std::vector<std::pair<double, double>>> ParamTable::opt_pairs(cons
   const toml::node* n = lookup(key);
   if (!n) return std::nullopt;
   const toml::array* a = n->as_array();
-  if (!a) fail(key, std::string("expected an array of [a, b] pairs, got ") + type_name(*n));
+  if (!a) fail(key, std::string("expected an array of [a, b] pairs, got ") + toml_type_name(*n));
   std::vector<std::pair<double, double>> out;
   for (const toml::node& e : *a) {
     const toml::array* pr = e.as_array();
@@ -224,7 +222,7 @@ std::optional<std::vector<std::pair<double, double>>> ParamTable::opt_pairs(cons
       const toml::node& x = *pr->get(std::size_t(i));
       if (auto f = x.as_floating_point()) v[i] = f->get();
       else if (auto k = x.as_integer()) v[i] = double(k->get());
-      else fail(key, std::string("pair element is ") + type_name(x) + ", expected a number");
+      else fail(key, std::string("pair element is ") + toml_type_name(x) + ", expected a number");
       if (!std::isfinite(v[i])) fail(key, "pair elements must be finite");
     }
     out.emplace_back(v[0], v[1]);
@@ -236,11 +234,11 @@ std::optional<std::vector<std::string>> ParamTable::opt_strings(const std::strin
   const toml::node* n = lookup(key);
   if (!n) return std::nullopt;
   const toml::array* a = n->as_array();
-  if (!a) fail(key, std::string("expected an array of strings, got ") + type_name(*n));
+  if (!a) fail(key, std::string("expected an array of strings, got ") + toml_type_name(*n));
   std::vector<std::string> out;
   for (const toml::node& e : *a) {
     if (auto s = e.as_string()) out.push_back(s->get());
-    else fail(key, std::string("array element is ") + type_name(e) + ", expected a string");
+    else fail(key, std::string("array element is ") + toml_type_name(e) + ", expected a string");
   }
   return out;
 }
@@ -254,7 +252,7 @@ bool ParamTable::has_table(const std::string& key) const {
 ParamTable ParamTable::sub(const std::string& key) const {
   const toml::node* n = lookup(key);
   if (!n) return ParamTable(&empty_, qualified(key), ctx_);
-  if (!n->is_table()) fail(key, std::string("expected a table, got ") + type_name(*n));
+  if (!n->is_table()) fail(key, std::string("expected a table, got ") + toml_type_name(*n));
   return ParamTable(n->as_table(), qualified(key), ctx_);
 }
 
@@ -263,7 +261,7 @@ std::vector<ParamTable> ParamTable::tables(const std::string& key) const {
   std::vector<ParamTable> out;
   if (!n) return out;
   const toml::array* a = n->as_array();
-  if (!a) fail(key, std::string("expected an array of tables ([[") + key + "]]), got " + type_name(*n));
+  if (!a) fail(key, std::string("expected an array of tables ([[") + key + "]]), got " + toml_type_name(*n));
   std::size_t i = 0;
   for (const toml::node& e : *a) {
     if (!e.is_table()) fail(key, "every element must be a table");

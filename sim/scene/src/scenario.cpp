@@ -21,11 +21,7 @@ constexpr double kMm = 1e-3, kUm = 1e-6, kNm = 1e-9;
 // Bytes per pixel the render driver holds for the full frame (parse_scenario).
 constexpr double kRenderBytesPerPixel = 40.0;
 
-std::string num(double v) {  // shortest readable form for messages
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
+std::string num(double v) { return message_number(v); }
 
 // Model parameter names -> the keys a scenario spells (units in the name).
 using Renames = std::initializer_list<std::pair<const char*, const char*>>;

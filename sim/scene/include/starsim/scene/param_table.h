@@ -96,6 +96,11 @@ class ParamTable {
   static const toml::table empty_;
 };
 
+// "a number", "a table", ... for messages about a value's type.
+const char* toml_type_name(const toml::node& n);
+// A number as messages show it (ostream default: 0.8, 1e+300).
+std::string message_number(double v);
+
 // Parses TOML text; syntax errors become InputError "FILE:LINE: reason".
 toml::table parse_toml(const std::string& text, const std::string& file);
 

@@ -14,7 +14,7 @@ function(starsim_add_test name)
   catch_discover_tests(${name} TEST_PREFIX "${name}: " EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(_m core optics detector io analysis sim experiments)
+foreach(_m core optics detector io analysis sim experiments study)
   add_subdirectory(${_m})
 endforeach()
 
@@ -37,6 +37,15 @@ foreach(_t kill lock signals reproducible progress write-error force)
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/output_folders.py $<TARGET_FILE:starsim_cli>
                    ${CMAKE_CURRENT_BINARY_DIR}/cli-work/${_t} ${_t})
   set_tests_properties("cli: output folders: ${_t}" PROPERTIES TIMEOUT 900)
+endforeach()
+
+# `starsim sweep`: reproducible folders, SIGKILL + --resume, SIGINT, every
+# built-in study, progress.
+foreach(_t reproducible resume interrupt studies progress)
+  add_test(NAME "cli: sweep: ${_t}"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep_checks.py $<TARGET_FILE:starsim_cli>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli-work/sweep-${_t} ${_t})
+  set_tests_properties("cli: sweep: ${_t}" PROPERTIES TIMEOUT 1200)
 endforeach()
 
 add_test(NAME "cli: truth.csv loads with astropy's default reader"

@@ -97,4 +97,32 @@ nlohmann::json to_json(const RunMetrics& m) {
   return j;
 }
 
+double s_curve_amplitude(std::span<const double> u, std::span<const double> e) {
+  const std::size_t n = std::min(u.size(), e.size());
+  if (n < 4) return std::numeric_limits<double>::quiet_NaN();
+  // Normal equations of the 3-parameter fit, solved by Cramer's rule.
+  double A[3][3] = {}, b[3] = {};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double f[3] = {1.0, std::sin(2 * M_PI * u[i]), std::cos(2 * M_PI * u[i])};
+    for (int r = 0; r < 3; ++r) {
+      b[r] += f[r] * e[i];
+      for (int c = 0; c < 3; ++c) A[r][c] += f[r] * f[c];
+    }
+  }
+  auto det3 = [](const double m[3][3]) {
+    return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+           m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  };
+  const double d = det3(A);
+  if (!(std::abs(d) > 1e-9 * double(n) * double(n) * double(n))) return std::numeric_limits<double>::quiet_NaN();
+  double coef[3];
+  for (int k = 0; k < 3; ++k) {
+    double M[3][3];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) M[r][c] = c == k ? b[r] : A[r][c];
+    coef[k] = det3(M) / d;
+  }
+  return std::hypot(coef[1], coef[2]);
+}
+
 }  // namespace starsim::analysis

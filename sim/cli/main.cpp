@@ -30,6 +30,8 @@
 #include "starsim/render/render_job.h"
 #include "starsim/scene/overrides.h"
 #include "starsim/scene/scenario.h"
+#include "starsim/study/sweep.h"
+#include "starsim/study/sweep_run.h"
 
 #ifndef STARSIM_VERSION
 #define STARSIM_VERSION "unknown"
@@ -185,8 +187,12 @@ int main(int argc, char** argv) {
   std::optional<std::string> formats, seed_text;
   std::optional<int> frames;
   bool force = false, print_default = false;
-  std::vector<std::string> sets;
+  std::vector<std::string> sets, unsets;
   auto set_option = [&](CLI::App* a) {
+    a->add_option("--unset", unsets,
+                  "remove a key the scenario file sets, before the --set overrides (e.g. --unset microstep.electrons "
+                  "--set microstep.peak_full_scale=2); repeatable")
+        ->take_all();
     a->add_option("--set", sets,
                   "override a scenario key, validated like the file: KEY=VALUE (a TOML value; a bare word is a "
                   "string), e.g. --set psf.sigma_px=1.2 --set 'microstep.run[name=edge_x].tilt_deg=7'; repeatable")
@@ -213,6 +219,18 @@ int main(int argc, char** argv) {
   set_option(micro);
   common(micro);
 
+  // sweep
+  auto* sweep = app.add_subcommand("sweep", "sweep error sources: one micro-step experiment per point, collected");
+  std::string sweep_file, sweep_out;
+  bool resume = false;
+  sweep->add_option("sweep", sweep_file, "sweep TOML file with a [sweep] section (scenarios/sweeps/)")->required();
+  sweep->add_option("--out", sweep_out, "output folder (replaced as a whole when the sweep finishes)");
+  sweep->add_flag("--resume", resume, "finish an interrupted sweep from its checkpoints");
+  sweep->add_flag("--force", force,
+                  "replace a non-empty --out folder that is not a starsim run, and discard old checkpoints");
+  set_option(sweep);
+  common(sweep);
+
   // compensate
   auto* comp = app.add_subcommand("compensate", "apply a fitted compensation model to a centroid table");
   std::string model_path, centroids_path, comp_out;
@@ -232,8 +250,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::string msg = one_line(e.what());
     const std::string first = argc > 1 ? argv[1] : "";
-    if (!first.empty() && first[0] != '-' && first != "render" && first != "microstep" && first != "compensate")
-      msg = "unknown command '" + first + "' (commands: render, microstep, compensate)";  // e.g. "starsim rendr"
+    if (!first.empty() && first[0] != '-' && first != "render" && first != "microstep" && first != "sweep" &&
+        first != "compensate")
+      msg = "unknown command '" + first + "' (commands: render, microstep, sweep, compensate)";  // e.g. "starsim rendr"
     std::cerr << "starsim: error: " << msg << " (starsim --help)\n";
     return 2;
   }
@@ -248,6 +267,7 @@ int main(int argc, char** argv) {
                                                   std::size_t(threads));
   try {
     std::vector<starsim::scene::Override> overrides;
+    for (const auto& k : unsets) overrides.push_back(starsim::scene::parse_unset(k));
     for (const auto& a : sets) overrides.push_back(starsim::scene::parse_override(a));
     if (*render) {
       if (print_default) {
@@ -282,6 +302,17 @@ int main(int argc, char** argv) {
       const std::string report = starsim::experiments::run_microstep(scn, micro_out, opt);
       console.finish();
       out(report);
+    }
+    if (*sweep) {
+      if (sweep_out.empty()) throw starsim::InputError("sweep: --out FOLDER is required");
+      const auto plan = starsim::study::plan_sweep(starsim::study::load_sweep(sweep_file, overrides));
+      starsim::study::SweepOptions opt;
+      opt.force = force;
+      opt.resume = resume;
+      opt.monitor = console.monitor("sweep");
+      const auto outcome = starsim::study::run_sweep(plan, sweep_out, opt);
+      console.finish();
+      out(outcome.summary);
     }
     if (*comp) {
       const std::string text = starsim::experiments::run_compensate(model_path, centroids_path, comp_out);

@@ -140,7 +140,7 @@ def build_case(case, work):
     args = [command] if command else []
     if "text" in case or "set" in case or "unset" in case or "append" in case or "base" in case:
         import copy
-        doc = copy.deepcopy(BASES[case.get("base", command)])
+        doc = copy.deepcopy(BASES.get(case.get("base", command), {}))
         for k, v in case.get("set", {}).items():
             apply_set(doc, k, v)
         for k in case.get("unset", []):
@@ -150,7 +150,7 @@ def build_case(case, work):
             f.write(text)
         if "s.toml" not in case.get("args", []):
             args.append("s.toml")
-    args += case.get("args", ["--out", "out"] if command in ("render", "microstep") else [])
+    args += case.get("args", ["--out", "out"] if command in ("render", "microstep", "sweep") else [])
     return args
 
 

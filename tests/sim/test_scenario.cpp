@@ -175,11 +175,14 @@ electrons = 1000
   CHECK(sx / sum == Approx(30.2).margin(0.01));
 }
 
-TEST_CASE("Every scenario shipped in scenarios/ loads without error", "[scenario]") {
+TEST_CASE("Every render scenario shipped in scenarios/ loads without error", "[scenario]") {
   namespace fs = std::filesystem;
   int n = 0;
   for (const auto& e : fs::recursive_directory_iterator(fs::path(STARSIM_SOURCE_DIR) / "scenarios")) {
-    if (e.path().extension() != ".toml" || e.path().string().find("/paper/") != std::string::npos) continue;
+    // paper/: micro-step scenarios; sweeps/: sweep files (tests/cli/sweep_checks.py runs them).
+    const std::string p = e.path().string();
+    if (e.path().extension() != ".toml" || p.find("/paper/") != std::string::npos || p.find("/sweeps/") != std::string::npos)
+      continue;
     INFO(e.path());
     CHECK_NOTHROW(render::Scene(scene::load_scenario(e.path().string())));
     ++n;

@@ -43,6 +43,11 @@ FieldPoint run_field_point(const RunSpec& run) {
   return {run.tilt_deg * std::cos(d), run.tilt_deg * std::sin(d)};
 }
 
+optics::PsfPtr run_psf_model(const MicrostepScenario& s, const RunSpec& run) {
+  const FieldPoint f = run_field_point(run);
+  return scene::build_psf(run_psf(s, run), f.x_deg, f.y_deg);
+}
+
 namespace {
 
 std::uint32_t frame_index(const MicrostepScenario& s, const RunSpec& run, int position, int frame) {

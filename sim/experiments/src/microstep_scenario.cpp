@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "starsim/core/error.h"
+#include "starsim/detector/detector.h"
 #include "starsim/optics/camera.h"
 #include "starsim/optics/photometry.h"
 #include "starsim/scene/param_table.h"
@@ -43,6 +44,23 @@ bool valid_name(const std::string& s) {
   return true;
 }
 
+}  // namespace
+
+// docs/physics.md section 7 (peak over full scale): full scale in electrons, (saturation - bias) x
+// gain capped by the full well; the peak fraction p_max is the PSF (at the
+// FOV centre) integrated over the sensitive area of the pixel it is centred on.
+double peak_full_scale_electrons(const scene::Scenario& base) {
+  const detector::Detector det(base.detector);
+  const auto& d = base.detector;
+  const double fs = std::min(d.full_well.full_well_e, (det.saturation_dn() - d.adc.bias_dn) * d.adc.gain_e_per_dn);
+  const auto ap = det.aperture();
+  const double cx = 0.5 * (ap.x_lo + ap.x_hi), cy = 0.5 * (ap.y_lo + ap.y_hi);
+  const double p = scene::build_psf(base.psf, 0.0, 0.0)->integrate(optics::pixel_rect(0, 0, cx, cy, ap));
+  return p > 0 ? fs / p : 0.0;
+}
+
+namespace {
+
 MicrostepParams load_microstep(const ParamTable& t, const scene::Scenario& base) {
   MicrostepParams m;
   m.step_arcsec = t.get_double("step_arcsec", m.step_arcsec);
@@ -70,20 +88,28 @@ MicrostepParams load_microstep(const ParamTable& t, const scene::Scenario& base)
   if (m.window_px > base.detector.sensor.width_px || m.window_px > base.detector.sensor.height_px)
     t.fail("window_px", "the window must fit in the " + std::to_string(base.detector.sensor.width_px) + " x " +
                             std::to_string(base.detector.sensor.height_px) + " frame");
-  const auto e = t.opt_double("electrons"), mag = t.opt_double("magnitude");
-  if (e && mag) t.fail("electrons", "give electrons or magnitude, not both");
-  if (!e && !mag) t.fail("electrons", "the star needs electrons (per exposure) or magnitude");
+  const auto e = t.opt_double("electrons"), mag = t.opt_double("magnitude"), peak = t.opt_double("peak_full_scale");
+  if (int(bool(e)) + int(bool(mag)) + int(bool(peak)) > 1)
+    t.fail(e ? "electrons" : "magnitude", "give one of electrons, magnitude or peak_full_scale");
+  if (!e && !mag && !peak)
+    t.fail("electrons", "the star needs electrons (per exposure), magnitude or peak_full_scale");
   if (e) {
     if (!(*e > 0.0 && *e <= scene::kMaxElectrons))
       t.fail("electrons", "must be in (0, 1e+15] e- per exposure, got " + scene::message_number(*e));
     m.electrons = *e;
     m.brightness_key = "microstep.electrons";
-  } else {
+  } else if (mag) {
     if (*mag < -30 || *mag > 40) t.fail("magnitude", "must be in -30..40");
     m.electrons = optics::Photometry(base.photometry).electrons(*mag, base.exposure_s);
     if (!(m.electrons > 0.0)) t.fail("magnitude", "gives no electrons (exposure_s = 0?)");
     if (!(m.electrons <= scene::kMaxElectrons)) t.fail("magnitude", "gives more than 1e+15 e- per exposure");
     m.brightness_key = "microstep.magnitude";
+  } else {
+    if (!(*peak > 0.0 && *peak <= 1e6)) t.fail("peak_full_scale", "must be in (0, 1e6], got " + scene::message_number(*peak));
+    m.electrons = *peak * peak_full_scale_electrons(base);
+    if (!(m.electrons > 0.0 && m.electrons <= scene::kMaxElectrons))
+      t.fail("peak_full_scale", "gives " + scene::message_number(m.electrons) + " e- per exposure, outside (0, 1e+15]");
+    m.brightness_key = "microstep.peak_full_scale";
   }
   const std::string img = t.get_choice("image", "dn", {"dn", "mean_dn", "mean_electrons"});
   m.image = img == "dn" ? ImageKind::Dn : img == "mean_dn" ? ImageKind::MeanDn : ImageKind::MeanElectrons;

@@ -559,14 +559,14 @@ void write_plots(const MicrostepResults& r, io::OutputDir& out) {
       p1.y_label = D + " = dx - mean(dx) (px)";
       p1.x_min = 0.0;
       p1.x_max = 1.0;
-      p1.series.push_back({D + " measured", ux, s->DX, PlotSeries::Style::Markers, "#1f77b4"});
+      p1.series.push_back({D + " measured", ux, s->DX, PlotSeries::Style::Markers, "#1f77b4", {}, {}});
       PlotSpec p2;
       p2.title = run.measured.spec.name + ": residual after compensation, dx_c = P(" + U + ") - " + D;
       p2.x_label = p1.x_label;
       p2.y_label = "dx_c (px)";
       p2.x_min = 0.0;
       p2.x_max = 1.0;
-      p2.series.push_back({"no correction (-" + D + ")", ux, {}, PlotSeries::Style::Markers, "#1f77b4"});
+      p2.series.push_back({"no correction (-" + D + ")", ux, {}, PlotSeries::Style::Markers, "#1f77b4", {}, {}});
       for (double v : s->DX) p2.series.back().y.push_back(-v);
       PlotSpec p3;
       p3.title = run.measured.spec.name + ": position error vs " + U;
@@ -574,7 +574,7 @@ void write_plots(const MicrostepResults& r, io::OutputDir& out) {
       p3.y_label = "measured - true (px)";
       p3.x_min = 0.0;
       p3.x_max = 1.0;
-      p3.series.push_back({"no correction", s->ux, s->error, PlotSeries::Style::Markers, "#1f77b4"});
+      p3.series.push_back({"no correction", s->ux, s->error, PlotSeries::Style::Markers, "#1f77b4", {}, {}});
       int k = 0;
       if (am) {
         const auto g = grid(400);
@@ -585,15 +585,15 @@ void write_plots(const MicrostepResults& r, io::OutputDir& out) {
           const std::string color = kColors[k++ % 7];
           const std::string label = method_label(method, c);
           if (model.domain() == analysis::Domain::Step) {
-            PlotSeries curve{label, g, {}, PlotSeries::Style::Line, color};
+            PlotSeries curve{label, g, {}, PlotSeries::Style::Line, color, {}, {}};
             for (double u : g) curve.y.push_back(model.evaluate(u));
             p1.series.push_back(curve);
-            PlotSeries res{label, ux, {}, PlotSeries::Style::Markers, color};
+            PlotSeries res{label, ux, {}, PlotSeries::Style::Markers, color, {}, {}};
             for (std::size_t i = 0; i < ux.size(); ++i) res.y.push_back(model.evaluate(ux[i]) - s->DX[i]);
             p2.series.push_back(res);
           } else {
             const std::vector<double> xc = analysis::corrected_positions(model, *s);
-            PlotSeries e{label, s->ux, {}, PlotSeries::Style::Markers, color};
+            PlotSeries e{label, s->ux, {}, PlotSeries::Style::Markers, color, {}, {}};
             for (std::size_t i = 0; i < xc.size(); ++i) e.y.push_back(xc[i] - s->truth[i]);
             p3.series.push_back(e);
           }

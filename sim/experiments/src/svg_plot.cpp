@@ -52,17 +52,35 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
   return t;
 }
 
-std::string render_svg(const PlotSpec& p) {
+std::string render_svg(const PlotSpec& spec) {
+  // A log x axis is drawn as a linear axis of log10(x).
+  PlotSpec p = spec;
+  if (p.x_log)
+    for (auto& s : p.series)
+      for (double& v : s.x) v = v > 0 ? std::log10(v) : std::nan("");
+  if (p.x_log && p.x_min) p.x_min = std::log10(*p.x_min);
+  if (p.x_log && p.x_max) p.x_max = std::log10(*p.x_max);
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
   for (const auto& s : p.series) {
     if (s.x.size() != s.y.size()) throw std::invalid_argument("render_svg: series '" + s.label + "' x/y sizes differ");
+    const bool band = !s.y_lo.empty() || !s.y_hi.empty();
+    if (band && (s.y_lo.size() != s.x.size() || s.y_hi.size() != s.x.size()))
+      throw std::invalid_argument("render_svg: series '" + s.label + "' band sizes differ from x");
     for (std::size_t i = 0; i < s.x.size(); ++i) {
       if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
       x0 = std::min(x0, s.x[i]);
       x1 = std::max(x1, s.x[i]);
       y0 = std::min(y0, s.y[i]);
       y1 = std::max(y1, s.y[i]);
+      if (band && std::isfinite(s.y_lo[i]) && std::isfinite(s.y_hi[i])) {
+        y0 = std::min(y0, s.y_lo[i]);
+        y1 = std::max(y1, s.y_hi[i]);
+      }
     }
+  }
+  if (!p.x_categories.empty()) {
+    x0 = -0.5;
+    x1 = double(p.x_categories.size()) - 0.5;
   }
   if (x0 > x1) x0 = 0, x1 = 1, y0 = 0, y1 = 1;
   if (p.x_min) x0 = *p.x_min;
@@ -93,7 +111,29 @@ std::string render_svg(const PlotSpec& p) {
   o << "<text x=\"" << num(L + pw / 2) << "\" y=\"20\" text-anchor=\"middle\" font-size=\"13\">" << escape(p.title)
     << "</text>\n";
   // Grid, ticks and labels.
-  const auto xt = nice_ticks(x0, x1, 5), yt = nice_ticks(y0, y1, 6);
+  std::vector<double> xt = nice_ticks(x0, x1, 5);
+  const auto yt = nice_ticks(y0, y1, 6);
+  std::vector<std::string> xlabels;
+  if (!p.x_categories.empty()) {
+    xt.clear();
+    for (std::size_t i = 0; i < p.x_categories.size(); ++i) {
+      xt.push_back(double(i));
+      xlabels.push_back(p.x_categories[i]);
+    }
+  } else if (p.x_log) {  // decades, with 2 and 5 when the range is short
+    xt.clear();
+    const double span = x1 - x0;
+    for (int k = int(std::floor(x0)) - 1; k <= int(std::ceil(x1)); ++k)
+      for (double m : {1.0, 2.0, 5.0}) {
+        if (span > 3 && m != 1.0) continue;
+        const double v = double(k) + std::log10(m);
+        if (v < x0 - 1e-9 || v > x1 + 1e-9) continue;
+        xt.push_back(v);
+        char b[32];
+        std::snprintf(b, sizeof b, "%g", m * std::pow(10.0, k));
+        xlabels.push_back(b);
+      }
+  }
   const double xs = xt.size() > 1 ? xt[1] - xt[0] : 1, ys = yt.size() > 1 ? yt[1] - yt[0] : 1;
   o << "<g stroke=\"#e5e5e5\" stroke-width=\"1\">\n";
   for (double v : xt) o << "<line x1=\"" << num(X(v)) << "\" y1=\"" << num(T) << "\" x2=\"" << num(X(v)) << "\" y2=\"" << num(T + ph) << "\"/>\n";
@@ -104,11 +144,12 @@ std::string render_svg(const PlotSpec& p) {
       << "\" stroke=\"#999\" stroke-width=\"1\"/>\n";
   o << "<rect x=\"" << num(L) << "\" y=\"" << num(T) << "\" width=\"" << num(pw) << "\" height=\"" << num(ph)
     << "\" fill=\"none\" stroke=\"black\"/>\n";
-  for (double v : xt) {
+  for (std::size_t k = 0; k < xt.size(); ++k) {
+    const double v = xt[k];
     o << "<line x1=\"" << num(X(v)) << "\" y1=\"" << num(T + ph) << "\" x2=\"" << num(X(v)) << "\" y2=\"" << num(T + ph + 5)
       << "\" stroke=\"black\"/>\n";
-    o << "<text x=\"" << num(X(v)) << "\" y=\"" << num(T + ph + 17) << "\" text-anchor=\"middle\">" << tick_label(v, xs)
-      << "</text>\n";
+    o << "<text x=\"" << num(X(v)) << "\" y=\"" << num(T + ph + 17) << "\" text-anchor=\"middle\">"
+      << (xlabels.empty() ? tick_label(v, xs) : escape(xlabels[k])) << "</text>\n";
   }
   for (double v : yt) {
     o << "<line x1=\"" << num(L - 5) << "\" y1=\"" << num(Y(v)) << "\" x2=\"" << num(L) << "\" y2=\"" << num(Y(v))
@@ -123,6 +164,17 @@ std::string render_svg(const PlotSpec& p) {
   // Data, clipped to the plot area.
   o << "<clipPath id=\"area\"><rect x=\"" << num(L) << "\" y=\"" << num(T) << "\" width=\"" << num(pw)
     << "\" height=\"" << num(ph) << "\"/></clipPath>\n<g clip-path=\"url(#area)\">\n";
+  for (const auto& s : p.series) {  // bands first, under every line
+    if (s.y_lo.empty()) continue;
+    std::vector<std::size_t> idx;
+    for (std::size_t i = 0; i < s.x.size(); ++i)
+      if (std::isfinite(s.x[i]) && std::isfinite(s.y_lo[i]) && std::isfinite(s.y_hi[i])) idx.push_back(i);
+    if (idx.size() < 2) continue;
+    o << "<polygon fill=\"" << escape(s.color) << "\" fill-opacity=\"0.18\" stroke=\"none\" points=\"";
+    for (std::size_t k = 0; k < idx.size(); ++k) o << (k ? " " : "") << num(X(s.x[idx[k]])) << ',' << num(Y(s.y_hi[idx[k]]));
+    for (std::size_t k = idx.size(); k-- > 0;) o << ' ' << num(X(s.x[idx[k]])) << ',' << num(Y(s.y_lo[idx[k]]));
+    o << "\"/>\n";
+  }
   for (const auto& s : p.series) {
     if (s.style == PlotSeries::Style::Line) {
       o << "<polyline fill=\"none\" stroke=\"" << escape(s.color) << "\" stroke-width=\"1.6\" points=\"";
@@ -161,6 +213,89 @@ std::string render_svg(const PlotSpec& p) {
         << "\"/>\n";
     o << "<text x=\"" << num(lx - lw + 30) << "\" y=\"" << num(yy + 4) << "\">" << escape(s.label) << "</text>\n";
   }
+  o << "</svg>\n";
+  return o.str();
+}
+
+namespace {
+
+// Colour of t in [0, 1] on a viridis-like ramp (linear between 5 anchors of
+// matplotlib's viridis).
+std::string ramp(double t) {
+  static const double c[5][3] = {{68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
+  t = std::clamp(t, 0.0, 1.0) * 4.0;
+  const int i = std::min(3, int(t));
+  const double f = t - i;
+  char b[16];
+  std::snprintf(b, sizeof b, "#%02x%02x%02x", int(std::lround(c[i][0] + f * (c[i + 1][0] - c[i][0]))),
+                int(std::lround(c[i][1] + f * (c[i + 1][1] - c[i][1]))),
+                int(std::lround(c[i][2] + f * (c[i + 1][2] - c[i][2]))));
+  return b;
+}
+
+std::string short_number(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
+}  // namespace
+
+std::string render_heatmap_svg(const HeatmapSpec& h) {
+  const std::size_t nx = h.x_ticks.size(), ny = h.y_ticks.size();
+  if (nx == 0 || ny == 0 || h.z.size() != nx * ny)
+    throw std::invalid_argument("render_heatmap_svg: z must hold x_ticks.size() * y_ticks.size() values");
+  double z0 = 1e300, z1 = -1e300;
+  for (double v : h.z)
+    if (std::isfinite(v)) z0 = std::min(z0, v), z1 = std::max(z1, v);
+  if (z0 > z1) z0 = 0, z1 = 1;
+  if (!(z1 > z0)) z1 = z0 + std::max(1e-12, std::abs(z0) * 1e-6);
+  const double W = h.width_px, H = h.height_px;
+  const double L = 86, R = 96, T = 34, B = 52;
+  const double pw = W - L - R, ph = H - T - B, cw = pw / double(nx), chh = ph / double(ny);
+  std::ostringstream o;
+  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << h.width_px << "\" height=\"" << h.height_px
+    << "\" viewBox=\"0 0 " << h.width_px << ' ' << h.height_px << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
+  o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  o << "<text x=\"" << num(L + pw / 2) << "\" y=\"20\" text-anchor=\"middle\" font-size=\"13\">" << escape(h.title)
+    << "</text>\n";
+  for (std::size_t iy = 0; iy < ny; ++iy)
+    for (std::size_t ix = 0; ix < nx; ++ix) {
+      const double v = h.z[iy * nx + ix];
+      const double x = L + cw * double(ix), y = T + ph - chh * double(iy + 1);  // y grows upward
+      const double t = (v - z0) / (z1 - z0);
+      o << "<rect x=\"" << num(x) << "\" y=\"" << num(y) << "\" width=\"" << num(cw) << "\" height=\"" << num(chh)
+        << "\" fill=\"" << (std::isfinite(v) ? ramp(t) : std::string("#ffffff")) << "\" stroke=\"white\"/>\n";
+      if (std::isfinite(v) && cw > 28 && chh > 12)
+        o << "<text x=\"" << num(x + cw / 2) << "\" y=\"" << num(y + chh / 2 + 4) << "\" text-anchor=\"middle\" fill=\""
+          << (t > 0.6 ? "black" : "white") << "\">" << short_number(v) << "</text>\n";
+    }
+  o << "<rect x=\"" << num(L) << "\" y=\"" << num(T) << "\" width=\"" << num(pw) << "\" height=\"" << num(ph)
+    << "\" fill=\"none\" stroke=\"black\"/>\n";
+  for (std::size_t ix = 0; ix < nx; ++ix)
+    o << "<text x=\"" << num(L + cw * (double(ix) + 0.5)) << "\" y=\"" << num(T + ph + 16) << "\" text-anchor=\"middle\">"
+      << escape(h.x_ticks[ix]) << "</text>\n";
+  for (std::size_t iy = 0; iy < ny; ++iy)
+    o << "<text x=\"" << num(L - 6) << "\" y=\"" << num(T + ph - chh * (double(iy) + 0.5) + 4)
+      << "\" text-anchor=\"end\">" << escape(h.y_ticks[iy]) << "</text>\n";
+  o << "<text x=\"" << num(L + pw / 2) << "\" y=\"" << num(H - 12) << "\" text-anchor=\"middle\">" << escape(h.x_label)
+    << "</text>\n";
+  o << "<text transform=\"translate(16 " << num(T + ph / 2) << ") rotate(-90)\" text-anchor=\"middle\">"
+    << escape(h.y_label) << "</text>\n";
+  // Colour bar: 32 steps, labelled at its ends and middle.
+  const double bx = L + pw + 18, bw = 16;
+  for (int k = 0; k < 32; ++k) {
+    const double y = T + ph - ph * double(k + 1) / 32.0;
+    o << "<rect x=\"" << num(bx) << "\" y=\"" << num(y) << "\" width=\"" << num(bw) << "\" height=\"" << num(ph / 32.0 + 0.5)
+      << "\" fill=\"" << ramp((k + 0.5) / 32.0) << "\"/>\n";
+  }
+  o << "<rect x=\"" << num(bx) << "\" y=\"" << num(T) << "\" width=\"" << num(bw) << "\" height=\"" << num(ph)
+    << "\" fill=\"none\" stroke=\"black\"/>\n";
+  for (double f : {0.0, 0.5, 1.0})
+    o << "<text x=\"" << num(bx + bw + 4) << "\" y=\"" << num(T + ph - ph * f + 4) << "\">" << short_number(z0 + f * (z1 - z0))
+      << "</text>\n";
+  o << "<text transform=\"translate(" << num(W - 8) << ' ' << num(T + ph / 2) << ") rotate(-90)\" text-anchor=\"middle\">"
+    << escape(h.z_label) << "</text>\n";
   o << "</svg>\n";
   return o.str();
 }

@@ -115,6 +115,12 @@ Override parse_override(const std::string& arg) {
   return {arg.substr(0, split), arg.substr(split + 1)};
 }
 
+Override parse_unset(const std::string& key) {
+  Override o{key, "", true};
+  parse_path(o);  // InputError on a malformed key
+  return o;
+}
+
 Origins apply_overrides(toml::table& doc, const std::vector<Override>& overrides) {
   Origins origins;
   for (const Override& o : overrides) {
@@ -126,6 +132,7 @@ Origins apply_overrides(toml::table& doc, const std::vector<Override>& overrides
       where += (where.empty() ? "" : ".") + seg.name;
       toml::node* n = t->get(seg.name);
       if (!seg.select) {
+        if (!n && o.unset) throw InputError(o.origin() + ": the scenario has no table '" + where + "'");
         if (!n) {
           t->insert(seg.name, toml::table{});
           n = t->get(seg.name);
@@ -169,8 +176,17 @@ Origins apply_overrides(toml::table& doc, const std::vector<Override>& overrides
       where += ']';
       t = pick;
     }
-    const toml::table value = parse_value(o);
     const std::string& key = path.back().name;
+    if (o.unset) {
+      const toml::node* old = t->get(key);
+      if (!old)
+        throw InputError(o.origin() + ": the scenario sets no key '" + (where.empty() ? key : where + "." + key) +
+                         "' to remove");
+      origins.erase(old);
+      t->erase(key);
+      continue;
+    }
+    const toml::table value = parse_value(o);
     if (const toml::node* old = t->get(key)) origins.erase(old);  // about to be replaced
     t->insert_or_assign(key, *value.get("v"));
     origins[t->get(key)] = o.origin();

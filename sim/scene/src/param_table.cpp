@@ -243,6 +243,14 @@ std::optional<std::vector<std::string>> ParamTable::opt_strings(const std::strin
   return out;
 }
 
+const toml::array* ParamTable::opt_array(const std::string& key) const {
+  const toml::node* n = lookup(key);
+  if (!n) return nullptr;
+  const toml::array* a = n->as_array();
+  if (!a) fail(key, std::string("expected an array, got ") + toml_type_name(*n));
+  return a;
+}
+
 bool ParamTable::has_table(const std::string& key) const {
   ctx_->known[tbl_].insert(key);
   const toml::node* n = tbl_->get(key);

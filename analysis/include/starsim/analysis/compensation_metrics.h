@@ -13,6 +13,7 @@
 #include "starsim/analysis/compensation.h"
 
 #include <limits>
+#include <span>
 
 namespace starsim::analysis {
 
@@ -45,5 +46,13 @@ RunMetrics evaluate(const CompensationModel& m, const AxisSeries& run);
 RunMetrics uncorrected_metrics(const AxisSeries& run);
 
 nlohmann::json to_json(const RunMetrics& m);
+
+// Amplitude of the S-curve: the least-squares fit
+//   e_i = a0 + a1 sin(2 pi u_i) + b1 cos(2 pi u_i)
+// of position errors e against sub-pixel coordinates u (docs/physics.md
+// section 2.1: the fundamental of the pixel-frequency error), sqrt(a1^2 + b1^2)
+// in the unit of e. NaN with fewer than 4 points or when the u do not span
+// the pixel (singular fit).
+double s_curve_amplitude(std::span<const double> u, std::span<const double> e);
 
 }  // namespace starsim::analysis

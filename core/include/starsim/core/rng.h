@@ -13,6 +13,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <string_view>
 
 namespace starsim {
 
@@ -72,6 +73,16 @@ inline std::uint64_t mix64(std::uint64_t z) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   return z ^ (z >> 31);
+}
+
+// Seed of a labelled sub-run: mix64 of the base seed and the FNV-1a 64 hash of
+// `label` (e.g. a sweep point's "key=value;..." text), in 0 .. 2^63 - 1 (the
+// range of scene.seed). Depends only on (base, label), never on an index, so
+// adding points to a study leaves the other points' seeds unchanged.
+inline std::uint64_t derive_seed(std::uint64_t base, std::string_view label) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a 64 offset basis
+  for (unsigned char c : label) h = (h ^ c) * 0x100000001b3ULL;
+  return mix64(mix64(base) ^ h) >> 1;
 }
 
 }  // namespace starsim

@@ -57,6 +57,9 @@ struct FieldPoint {
 };
 // Where the run's PSF is evaluated: tilt_deg * (cos d, sin d).
 FieldPoint run_field_point(const RunSpec& run);
+// The PSF every frame of the run is rendered with (the base PSF at the run's
+// field point, its Gaussian sigma replaced by run.psf_sigma_px when given).
+optics::PsfPtr run_psf_model(const MicrostepScenario& s, const RunSpec& run);
 
 // Commanded and actual angles of every position of a run (the geometry above).
 std::vector<TurntablePosition> trajectory(const MicrostepScenario& s, const RunSpec& run);

@@ -16,7 +16,9 @@
 // | frames_per_position    | -      | 15      | frames averaged per position                  |
 // | turntable_error_arcsec | arcsec | 0.25    | 1-sigma position error per axis and position  |
 // | window_px              | px     | 32      | side of the square frame window around a run  |
-// | electrons / magnitude  | e- / mag | -     | star brightness (one of the two, required)    |
+// | electrons / magnitude  | e- / mag | -     | star brightness (one of the three, required)  |
+// | peak_full_scale        | -      | -       | or: brightness as the peak pixel's signal over |
+// |                        |        |         | the ADC full scale (peak_full_scale_electrons) |
 // | image                  | -      | "dn"    | "dn" full chain, "mean_dn" noise-free DN,      |
 // |                        |        |         | "mean_electrons" noise-free electrons (no ADC)|
 //
@@ -43,7 +45,7 @@ struct MicrostepParams {
   double turntable_error_arcsec = 0.25;  // Hu 2017: 0.251" / 0.248" per axis
   int window_px = 32;                    // square frame window (full-frame pixels)
   double electrons = 0.0;                // photo-electrons per exposure (ff = 1 grid)
-  std::string brightness_key;            // the key that set it: "microstep.electrons" | "microstep.magnitude"
+  std::string brightness_key;            // the key that set it: "microstep.electrons" | ".magnitude" | ".peak_full_scale"
   ImageKind image = ImageKind::Dn;
 };
 
@@ -147,6 +149,11 @@ MicrostepScenario parse_microstep_scenario(const std::string& text, const std::s
 // The embedded paper scenario (scenarios/paper/hu2017.toml, compiled in).
 MicrostepScenario default_microstep_scenario(const std::vector<scene::Override>& overrides = {});
 const std::string& default_microstep_scenario_text();
+
+// Electrons per exposure that put 1x the full scale in the peak pixel of a
+// star centred on a pixel's sensitive area at the FOV centre (noise-free, no
+// background): min(full well, (saturation_dn - bias_dn) x gain) / p_max.
+double peak_full_scale_electrons(const scene::Scenario& base);
 
 // Axes a run moves along (each analysed on its own, Hu 2017 section 3.1):
 // x when |cos d| > 1e-9, y when |sin d| > 1e-9 (a diagonal run has both).

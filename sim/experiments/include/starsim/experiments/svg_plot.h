@@ -3,6 +3,8 @@
 // and 8: DX against UX with fitted curves, residuals, position errors): axes
 // with "nice" ticks (1, 2, 5 x 10^k), tick labels, axis labels, a title and a
 // legend. Non-finite points are skipped. Pure function of its input.
+// Sweeps add: a shaded band per series (y_lo..y_hi, e.g. +-1 standard error),
+// a logarithmic x axis, categorical x ticks, and heat maps with a colour bar.
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +17,7 @@ struct PlotSeries {
   std::vector<double> x, y;
   Style style = Style::Markers;
   std::string color = "#1f77b4";  // any SVG colour
+  std::vector<double> y_lo, y_hi;  // optional band (same length as x), drawn under the series
 };
 
 struct PlotSpec {
@@ -22,7 +25,20 @@ struct PlotSpec {
   std::optional<double> x_min, x_max, y_min, y_max;  // unset: from the data
   std::vector<PlotSeries> series;
   int width_px = 640, height_px = 400;
+  bool x_log = false;                      // log10 x axis (x > 0)
+  std::vector<std::string> x_categories;   // non-empty: x is 0..n-1, ticks labelled with these
 };
+
+// A heat map: z[iy * x_ticks.size() + ix] (NaN: blank cell), one cell per
+// (x, y) pair of a two-axis sweep, each cell labelled with its value, and a
+// colour bar (viridis-like) from min to max.
+struct HeatmapSpec {
+  std::string title, x_label, y_label, z_label;
+  std::vector<std::string> x_ticks, y_ticks;
+  std::vector<double> z;
+  int width_px = 640, height_px = 440;
+};
+std::string render_heatmap_svg(const HeatmapSpec& h);
 
 // The SVG document. std::invalid_argument if a series has x and y of different lengths.
 std::string render_svg(const PlotSpec& plot);

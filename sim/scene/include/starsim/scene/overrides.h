@@ -26,7 +26,8 @@ namespace starsim::scene {
 struct Override {
   std::string key;    // dotted path with optional [i] / [field=value] selectors
   std::string value;  // the text after '='
-  std::string origin() const { return "--set " + key + "=" + value; }
+  bool unset = false; // remove the key instead (`--unset KEY`, sweep.unset)
+  std::string origin() const { return unset ? "--unset " + key : "--set " + key + "=" + value; }
 };
 
 // "KEY=VALUE" -> Override; InputError "--set 'ARG': ..." when malformed.
@@ -34,6 +35,10 @@ Override parse_override(const std::string& arg);
 
 // Node -> the override that set it (for messages); ParamTable takes it.
 using Origins = std::map<const toml::node*, std::string>;
+
+// `--unset KEY` removes a key the file sets (e.g. microstep.electrons, to give
+// microstep.peak_full_scale instead); InputError when the key is not there.
+Override parse_unset(const std::string& key);
 
 // Applies the overrides in order (a later one wins). InputError
 // "--set KEY=VALUE: reason" for a selector that matches nothing, a path

@@ -43,6 +43,8 @@ class ParamTable {
   // Array of two-number arrays, e.g. [[400, 0.3], [500, 0.6]].
   std::optional<std::vector<std::pair<double, double>>> opt_pairs(const std::string& key) const;
   std::optional<std::vector<std::string>> opt_strings(const std::string& key) const;
+  // Any array (elements unchecked); nullptr when absent.
+  const toml::array* opt_array(const std::string& key) const;
   // String that must be one of `choices`.
   std::string get_choice(const std::string& key, const std::string& def,
                          const std::vector<std::string>& choices) const;

@@ -1,0 +1,133 @@
+// bench_sweep: a 1000-point micro-step sweep (issue 7, "Benchmark"). Not a
+// test: it prints timings, the targets (PASS/MISS) and the ratios, and exits 0.
+//
+// Each point is one run of the paper scenario (centre_x: 95 positions x 15
+// frames of a 32 x 32 window, thresholded centre of gravity, every
+// compensation method), the points differing in read noise. Timed side by side
+// in one run:
+//   sweep    `starsim sweep` in process: plan (every point loaded and
+//            validated), tasks in parallel with a checkpoint each, reduce,
+//            tables, summary and plots, commit. Target: <= 30 s.
+//   bare     the same 1000 experiments, compute_microstep on pre-loaded
+//            scenarios in the same parallel loop, nothing else: the run itself.
+//            Overhead per point = (sweep - bare) / points. Target: <= 2 ms.
+//   process  the reference: the same points as `starsim microstep --set ...`,
+//            one process at a time (what a shell loop does), timed on the
+//            first --reference points (default 20) and scaled to 1000.
+// Usage: bench_sweep [--points N] [--reference K] [--threads T]
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <unistd.h>
+#include <string>
+
+#include "starsim/experiments/microstep_study.h"
+#include "starsim/core/limits.h"
+#include "starsim/scene/param_table.h"
+#include "starsim/scene/scenario.h"
+#include "starsim/study/sweep.h"
+#include "starsim/study/sweep_run.h"
+
+namespace fs = std::filesystem;
+using namespace starsim;
+
+namespace {
+
+double seconds_of(const std::function<void()>& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int points = 1000, reference = 20, threads = 0;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--points") points = std::atoi(argv[i + 1]);
+    else if (a == "--reference") reference = std::atoi(argv[i + 1]);
+    else if (a == "--threads") threads = std::atoi(argv[i + 1]);
+  }
+  std::unique_ptr<tbb::global_control> limit;
+  if (threads > 0)
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+  const fs::path dir = fs::temp_directory_path() / ("starsim-bench-sweep-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const double lo = 10.0, hi = 60.0;  // read noise, e-
+  {
+    std::ofstream f(dir / "sweep.toml");
+    f << "[sweep]\ntitle = \"bench\"\nbase = \"builtin:hu2017\"\nruns = [\"centre_x\"]\n"
+      << "[[sweep.axis]]\nkey = \"detector.read_noise_e\"\nlinspace = [" << lo << ", " << hi << ", " << points << "]\n";
+  }
+  std::printf("bench_sweep: %d points x 1 run (95 positions x 15 frames of 32 x 32), %d threads\n", points,
+              threads > 0 ? threads : tbb::info::default_concurrency());
+
+  study::SweepPlan plan;
+  const double t_plan = seconds_of([&] { plan = study::plan_sweep(study::load_sweep((dir / "sweep.toml").string())); });
+  // Where planning goes: parsing the base TOML once per point, against the whole load.
+  const double t_parse = seconds_of([&] {
+    for (int i = 0; i < points; ++i) (void)scene::parse_toml(plan.spec.base_text, "base");
+  });
+  const double t_doc = seconds_of([&] {
+    for (int i = 0; i < points; ++i)
+      (void)scene::make_document(plan.spec.base_text, "base", {{"detector.read_noise_e", "20.0"}});
+  });
+  const double t_load = seconds_of([&] {
+    for (int i = 0; i < points; ++i)
+      (void)experiments::parse_microstep_scenario(plan.spec.base_text, "base", ".", {{"detector.read_noise_e", "20.0"}});
+  });
+  const double t_mem = seconds_of([&] {
+    for (int i = 0; i < points; ++i) (void)memory_limit_bytes();
+  });
+  std::printf("  plan     %.3f ms per point (parallel): one point's TOML parse %.3f ms, + override and effective "
+              "text %.3f ms, whole load %.3f ms (memory limit query %.3f ms)\n",
+              t_plan / points * 1e3, t_parse / points * 1e3, t_doc / points * 1e3, t_load / points * 1e3, t_mem / points * 1e3);
+  study::SweepOutcome outcome;
+  const double t_sweep = seconds_of([&] { outcome = study::run_sweep(plan, (dir / "out").string()); }) + t_plan;
+
+  std::vector<double> std_dx(plan.points.size());
+  const double t_bare = seconds_of([&] {
+    tbb::parallel_for(std::size_t(0), plan.points.size(), std::size_t(1), [&](std::size_t i) {
+      const auto r = experiments::compute_microstep(plan.points[i].scenario);
+      std_dx[i] = r.result("centre_x", analysis::Axis::X, "none")->metrics.step.std_before;
+    });
+  });
+
+  // The reference: one `starsim microstep` process per point, one at a time.
+  const int k = std::min(reference, points);
+  const double t_proc = seconds_of([&] {
+    for (int i = 0; i < k; ++i) {
+      const std::string cmd = std::string("'") + STARSIM_CLI + "' microstep -q --force --set 'detector.read_noise_e=" +
+                              plan.spec.axes[0].values[std::size_t(i)] + "' --out '" + (dir / "proc").string() +
+                              "' > /dev/null 2>&1";
+      if (std::system(cmd.c_str()) != 0) std::printf("  reference process %d failed\n", i);
+    }
+  });
+  const double t_proc_all = t_proc / k * points;
+
+  const double overhead_ms = (t_sweep - t_bare) / points * 1e3;
+  std::printf("  sweep    %8.2f s  (plan %.2f s; %.2f ms per point)          target <= 30 s  %s\n", t_sweep, t_plan,
+              t_sweep / points * 1e3, t_sweep <= 30 ? "PASS" : "MISS");
+  std::printf("  bare     %8.2f s  (the 1000 experiments alone, same parallel loop)\n", t_bare);
+  std::printf("  overhead %8.3f ms per point beyond the run itself        target <= 2 ms  %s\n", overhead_ms,
+              overhead_ms <= 2 ? "PASS" : "MISS");
+  std::printf("  process  %8.2f s  for %d points (%.1f ms each; scaled to %d: %.1f s)\n", t_proc, k, t_proc / k * 1e3,
+              points, t_proc_all);
+  std::printf("  ratio    process / sweep = %.1fx\n", t_proc_all / t_sweep);
+  // Sanity: a sweep task's std(DX) is the bare experiment's, bit for bit.
+  const auto t0 = study::run_task(plan, plan.tasks.front());
+  const double sweep_first = t0.metrics.real(0, t0.metrics.column("std_dx"));
+  std::printf("  sanity   std(DX) uncorrected: first point %.5f px (bare %.5f px, %s), last point %.5f px\n",
+              sweep_first, std_dx.front(), sweep_first == std_dx.front() ? "identical" : "DIFFERENT", std_dx.back());
+  fs::remove_all(dir);
+  return 0;
+}

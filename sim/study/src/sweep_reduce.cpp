@@ -1,0 +1,326 @@
+// reduce(): tasks -> collected tables and generated findings (sweep_run.h).
+//
+// Statistics over the replicates of a point: mean, standard error
+// std / sqrt(n) (n - 1 in the std; NaN for n = 1), n = finite values.
+// A difference d = a - b between two means is significant when
+//   |d| > 2 sqrt(se_a^2 + se_b^2)  and  |d| > 1% of the uncorrected value
+// (the second guard keeps single-replicate sweeps, se unknown, from calling
+// float-level ties). Findings follow the first axis, one slice per
+// combination of the other axes (grid), or along the points (zip).
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <tuple>
+
+#include "starsim/study/sweep_run.h"
+
+namespace starsim::study {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct Stat {
+  double mean = kNaN, se = kNaN;
+  std::int64_t n = 0;
+};
+
+Stat stat(const std::vector<double>& v) {
+  Stat s;
+  double sum = 0;
+  for (double x : v)
+    if (std::isfinite(x)) sum += x, ++s.n;
+  if (!s.n) return s;
+  s.mean = sum / double(s.n);
+  if (s.n > 1) {
+    double ss = 0;
+    for (double x : v)
+      if (std::isfinite(x)) ss += (x - s.mean) * (x - s.mean);
+    s.se = std::sqrt(ss / double(s.n - 1)) / std::sqrt(double(s.n));
+  }
+  return s;
+}
+
+using Key = std::tuple<std::size_t, std::string, std::string, std::string, std::string>;  // point, run, axis, method, metric
+
+std::string pct(double f) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%+.0f%%", 100.0 * f);
+  return b;
+}
+
+std::string short_key(const std::string& key) {
+  const std::size_t dot = key.rfind('.');
+  return dot == std::string::npos ? key : key.substr(dot + 1);
+}
+
+}  // namespace
+
+SweepResults reduce_sweep(const SweepPlan& plan, const std::vector<TaskResult>& tasks) {
+  const SweepSpec& spec = plan.spec;
+  SweepResults out;
+  std::vector<Column> axis_cols;
+  for (const auto& a : spec.axes) axis_cols.push_back({a.key, "", a.is_numeric() ? ColumnType::Real : ColumnType::Text});
+  auto axis_cells = [&](const SweepPoint& pt) {
+    std::vector<Cell> c;
+    for (std::size_t a = 0; a < spec.axes.size(); ++a) {
+      if (spec.axes[a].is_numeric()) c.emplace_back(spec.axes[a].numeric[pt.value[a]]);
+      else c.emplace_back(spec.axes[a].display(pt.value[a]));
+    }
+    return c;
+  };
+  // points
+  {
+    std::vector<Column> cols{{"point", "", ColumnType::Integer}, {"label", "", ColumnType::Text}};
+    cols.insert(cols.end(), axis_cols.begin(), axis_cols.end());
+    cols.push_back({"key", "", ColumnType::Text});
+    out.points = Table("points", cols);
+    for (const auto& pt : plan.points) {
+      std::vector<Cell> row{std::int64_t(pt.index), pt.label};
+      for (auto& c : axis_cells(pt)) row.push_back(c);
+      row.emplace_back(pt.key);
+      out.points.add_row(std::move(row));
+    }
+  }
+  // raw: every task's metric rows
+  const Table* first = nullptr;
+  for (const auto& t : tasks)
+    if (t.metrics.columns().size()) {
+      first = &t.metrics;
+      break;
+    }
+  std::vector<Column> metric_cols;
+  if (first)
+    for (std::size_t c = 3; c < first->columns().size(); ++c) metric_cols.push_back(first->columns()[c]);
+  {
+    std::vector<Column> cols{{"point", "", ColumnType::Integer},
+                             {"replicate", "", ColumnType::Integer},
+                             {"seed", "", ColumnType::Integer},
+                             {"run", "", ColumnType::Text},
+                             {"axis", "", ColumnType::Text},
+                             {"method", "", ColumnType::Text}};
+    cols.insert(cols.end(), metric_cols.begin(), metric_cols.end());
+    out.raw = Table("raw", cols);
+    for (std::size_t k = 0; k < tasks.size(); ++k) {
+      const SweepTask& task = plan.tasks[k];
+      const Table& m = tasks[k].metrics;
+      for (std::size_t r = 0; r < m.rows(); ++r) {
+        std::vector<Cell> row{std::int64_t(task.point), std::int64_t(task.replicate), std::int64_t(task.seed)};
+        for (const auto& c : m.row(r)) row.push_back(c);
+        out.raw.add_row(std::move(row));
+      }
+      for (const auto& n : tasks[k].notes)
+        out.notes.push_back("point " + plan.points[task.point].label + " replicate " + std::to_string(task.replicate) +
+                            ": " + n);
+    }
+  }
+  // results: statistics over replicates
+  std::map<Key, Stat> stats;
+  {
+    std::vector<Column> cols{{"point", "", ColumnType::Integer}, {"label", "", ColumnType::Text}};
+    cols.insert(cols.end(), axis_cols.begin(), axis_cols.end());
+    for (const char* n : {"run", "axis", "method", "metric", "unit"}) cols.push_back({n, "", ColumnType::Text});
+    cols.push_back({"mean", "", ColumnType::Real});
+    cols.push_back({"stderr", "", ColumnType::Real});
+    cols.push_back({"n", "", ColumnType::Integer});
+    out.results = Table("results", cols);
+    std::size_t k = 0;
+    for (const auto& pt : plan.points) {
+      std::vector<std::tuple<std::string, std::string, std::string>> order;
+      std::map<std::tuple<std::string, std::string, std::string>, std::vector<std::vector<double>>> values;
+      for (; k < tasks.size() && plan.tasks[k].point == pt.index; ++k) {
+        const Table& m = tasks[k].metrics;
+        for (std::size_t r = 0; r < m.rows(); ++r) {
+          const auto key = std::make_tuple(m.text(r, 0), m.text(r, 1), m.text(r, 2));
+          auto& v = values[key];
+          if (v.empty()) {
+            order.push_back(key);
+            v.resize(metric_cols.size());
+          }
+          for (std::size_t c = 0; c < metric_cols.size(); ++c) v[c].push_back(m.real(r, 3 + c));
+        }
+      }
+      for (const auto& key : order) {
+        const auto& v = values[key];
+        for (std::size_t c = 0; c < metric_cols.size(); ++c) {
+          const Stat s = stat(v[c]);
+          if (!s.n) continue;
+          stats[{pt.index, std::get<0>(key), std::get<1>(key), std::get<2>(key), metric_cols[c].name}] = s;
+          std::vector<Cell> row{std::int64_t(pt.index), pt.label};
+          for (auto& cell : axis_cells(pt)) row.push_back(cell);
+          for (const std::string& t : {std::get<0>(key), std::get<1>(key), std::get<2>(key), metric_cols[c].name,
+                                       metric_cols[c].unit})
+            row.emplace_back(t);
+          row.emplace_back(s.mean);
+          row.emplace_back(s.se);
+          row.emplace_back(s.n);
+          out.results.add_row(std::move(row));
+        }
+      }
+    }
+  }
+  // findings
+  out.findings = Table("findings", {{"kind", "", ColumnType::Text},
+                                    {"slice", "", ColumnType::Text},
+                                    {"run", "", ColumnType::Text},
+                                    {"axis", "", ColumnType::Text},
+                                    {"metric", "", ColumnType::Text},
+                                    {"method", "", ColumnType::Text},
+                                    {"other", "", ColumnType::Text},
+                                    {"from", "", ColumnType::Text},
+                                    {"to", "", ColumnType::Text},
+                                    {"text", "", ColumnType::Text}});
+  // Slices: points grouped by the values of axes 1.., ordered along axis 0.
+  std::vector<std::pair<std::string, std::vector<std::size_t>>> slices;
+  {
+    std::map<std::vector<std::size_t>, std::size_t> where;
+    for (const auto& pt : plan.points) {
+      std::vector<std::size_t> rest;
+      std::string label;
+      if (spec.mode == SweepMode::Grid)
+        for (std::size_t a = 1; a < spec.axes.size(); ++a) {
+          rest.push_back(pt.value[a]);
+          label += (label.empty() ? "" : ", ") + short_key(spec.axes[a].key) + "=" + spec.axes[a].display(pt.value[a]);
+        }
+      auto it = where.find(rest);
+      if (it == where.end()) {
+        it = where.emplace(rest, slices.size()).first;
+        slices.push_back({label, {}});
+      }
+      slices[it->second].second.push_back(pt.index);
+    }
+  }
+  const SweepAxis& ax0 = spec.axes[0];
+  auto at = [&](std::size_t p) { return short_key(ax0.key) + "=" + ax0.display(plan.points[p].value[0]); };
+  std::set<std::tuple<std::string, std::string>> run_axes;
+  std::vector<std::tuple<std::string, std::string>> run_axis_order;
+  for (const auto& [key, s] : stats) {
+    (void)s;
+    const auto ra = std::make_tuple(std::get<1>(key), std::get<2>(key));
+    bool plotted = false;
+    for (const auto& r : spec.plot_runs) plotted = plotted || r == std::get<0>(ra);
+    if (plotted && run_axes.insert(ra).second) run_axis_order.push_back(ra);
+  }
+  std::vector<std::string> methods{"polynomial", "sine", "fourier", "integrated", "position", "fourier2d"};
+  auto get = [&](std::size_t p, const std::string& run, const std::string& axis, const std::string& m,
+                 const std::string& metric) {
+    const auto it = stats.find({p, run, axis, m, metric});
+    return it == stats.end() ? Stat{} : it->second;
+  };
+  auto significant = [](const Stat& a, const Stat& b, double scale) {
+    if (!std::isfinite(a.mean) || !std::isfinite(b.mean)) return 0;
+    const double d = a.mean - b.mean;
+    const double se = std::sqrt((std::isfinite(a.se) ? a.se * a.se : 0) + (std::isfinite(b.se) ? b.se * b.se : 0));
+    if (std::abs(d) > 2 * se && std::abs(d) > 0.01 * std::abs(scale)) return d > 0 ? 1 : -1;
+    return 0;
+  };
+  for (const auto& [slice, pts] : slices) {
+    const std::string in = slice.empty() ? "" : " [" + slice + "]";
+    for (const auto& [run, axis] : run_axis_order)
+      for (const std::string metric : {"std_dx", "sigma_error"}) {
+        const std::string what = run + " (" + axis + "), " + metric + in;
+        auto add = [&](const std::string& kind, const std::string& m, const std::string& other, std::size_t a,
+                       std::size_t b, const std::string& text) {
+          out.findings.add_row({kind, slice, run, axis, metric, m, other, at(a), at(b), what + ": " + text});
+        };
+        std::vector<std::string> present;
+        for (const auto& m : methods) {
+          bool any = false;
+          for (std::size_t p : pts) any = any || std::isfinite(get(p, run, axis, m, metric).mean);
+          if (any) present.push_back(m);
+        }
+        // helps / hurts along the axis
+        for (const auto& m : present) {
+          std::vector<int> state;  // -1 helps, 0 neither, +1 hurts, 2 unknown
+          for (std::size_t p : pts) {
+            const Stat b = get(p, run, axis, "none", metric), a = get(p, run, axis, m, metric);
+            state.push_back(std::isfinite(a.mean) && std::isfinite(b.mean) ? significant(a, b, b.mean) : 2);
+          }
+          auto change = [&](std::size_t i) {
+            const Stat b = get(pts[i], run, axis, "none", metric), a = get(pts[i], run, axis, m, metric);
+            return pct(a.mean / b.mean - 1.0);
+          };
+          bool all_help = true, all_hurt = true;
+          for (int s : state) all_help = all_help && s == -1, all_hurt = all_hurt && s == 1;
+          if (pts.size() > 1 && all_help)
+            add("helps_everywhere", m, "", pts.front(), pts.back(),
+                m + " helps at every point (" + change(0) + " at " + at(pts.front()) + ", " + change(pts.size() - 1) +
+                    " at " + at(pts.back()) + ")");
+          if (pts.size() > 1 && all_hurt)
+            add("hurts_everywhere", m, "", pts.front(), pts.back(), m + " hurts at every point");
+          // Verdicts with hysteresis: "helps" needs a significant decrease;
+          // "does not help" a significant increase or after >= before; a point
+          // within the noise on the helping side keeps the previous verdict.
+          // Likewise for "hurts". A change is reported between the last point
+          // of the old verdict and the first of the new one.
+          auto diff = [&](std::size_t i) {
+            return get(pts[i], run, axis, m, metric).mean - get(pts[i], run, axis, "none", metric).mean;
+          };
+          auto track = [&](bool hurting) {
+            int cur = 0;  // 0 unknown, 1 yes, -1 no
+            std::size_t last = 0;
+            for (std::size_t i = 0; i < pts.size(); ++i) {
+              if (state[i] == 2) continue;
+              const double d = diff(i);
+              const int sig = hurting ? state[i] : -state[i];          // +1: significant "yes"
+              const bool other_side = hurting ? d <= 0 : d >= 0;       // on the "no" side of zero
+              const int v = sig == 1 ? 1 : (sig == -1 || other_side) ? -1 : 0;
+              if (v == 0) continue;
+              if (cur != 0 && v != cur) {
+                const std::string between = " between " + at(pts[last]) + " (" + change(last) + ") and " + at(pts[i]) +
+                                            " (" + change(i) + ")";
+                const std::string kind = hurting ? (v == 1 ? "starts_hurting" : "stops_hurting")
+                                                 : (v == 1 ? "starts_helping" : "stops_helping");
+                std::string verb = kind;
+                for (char& c : verb)
+                  if (c == '_') c = ' ';
+                add(kind, m, "", pts[last], pts[i], m + " " + verb + between);
+              }
+              cur = v;
+              last = i;
+            }
+          };
+          track(false);
+          track(true);
+        }
+        // crossovers between methods
+        for (std::size_t i = 0; i < present.size(); ++i)
+          for (std::size_t j = i + 1; j < present.size(); ++j) {
+            int last = 0;
+            std::size_t last_i = 0;
+            for (std::size_t k = 0; k < pts.size(); ++k) {
+              const Stat a = get(pts[k], run, axis, present[i], metric), b = get(pts[k], run, axis, present[j], metric);
+              const int s = significant(a, b, get(pts[k], run, axis, "none", metric).mean);
+              if (s == 0) continue;
+              if (last != 0 && s != last) {
+                const std::string better0 = last < 0 ? present[i] : present[j], better1 = s < 0 ? present[i] : present[j];
+                add("crossover", present[i], present[j], pts[last_i], pts[k],
+                    better1 + " overtakes " + better0 + " between " + at(pts[last_i]) + " and " + at(pts[k]));
+              }
+              last = s;
+              last_i = k;
+            }
+          }
+        // best method at each end of the axis
+        if (!present.empty() && pts.size() > 1) {
+          auto best = [&](std::size_t p) {
+            std::string b = "none";
+            double v = get(p, run, axis, "none", metric).mean;
+            for (const auto& m : present) {
+              const double x = get(p, run, axis, m, metric).mean;
+              if (std::isfinite(x) && (!std::isfinite(v) || x < v)) v = x, b = m;
+            }
+            return b;
+          };
+          const std::string b0 = best(pts.front()), b1 = best(pts.back());
+          add("best", b0, b1, pts.front(), pts.back(),
+              "lowest at " + at(pts.front()) + ": " + b0 + "; at " + at(pts.back()) + ": " + b1);
+        }
+      }
+  }
+  return out;
+}
+
+}  // namespace starsim::study

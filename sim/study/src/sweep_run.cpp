@@ -1,0 +1,126 @@
+// The sweep runner (sweep_run.h): parallel tasks, checkpoints, resume.
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+#include "starsim/core/error.h"
+#include "starsim/core/limits.h"
+#include "starsim/core/rng.h"
+#include "starsim/study/sweep_run.h"
+
+namespace starsim::study {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// What a checkpoint folder must match: the sweep file, the base scenario and
+// the overrides (any change makes the finished points another sweep's).
+std::string fingerprint(const SweepSpec& s) {
+  std::string all = s.text + '\0' + s.base_text;
+  for (const auto& o : s.overrides) all += '\0' + o.origin();
+  char b[24];
+  std::snprintf(b, sizeof b, "%016llx", (unsigned long long)derive_seed(0x5eed5eedULL, all));
+  return b;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+SweepOutcome run_sweep(const SweepPlan& plan, const std::string& out_dir, const SweepOptions& options) {
+  const Monitor& monitor = options.monitor;
+  io::OutputDir out(out_dir, {options.force, "sweep"});  // locks out_dir (and thus the checkpoints) until the end
+  const fs::path target = out.target();
+  const fs::path ckpt = target.parent_path() / ("." + target.filename().string() + ".starsim-sweep");
+  const fs::path points = ckpt / "points";
+  const std::string fp = fingerprint(plan.spec);
+  const nlohmann::json header{{"fingerprint", fp}, {"sweep", plan.spec.file}, {"tasks", plan.tasks.size()}};
+  std::error_code ec;
+  if (fs::exists(ckpt / "sweep.json", ec)) {
+    std::string theirs;
+    try {
+      theirs = nlohmann::json::parse(read_file(ckpt / "sweep.json")).at("fingerprint").get<std::string>();
+    } catch (const std::exception&) {
+      theirs = "?";
+    }
+    std::size_t done = 0;
+    for (const auto& e : fs::directory_iterator(points, ec)) done += e.path().extension() == ".json";
+    if (options.force) {
+      fs::remove_all(ckpt, ec);
+    } else if (theirs != fp) {
+      throw InputError(ckpt.string() + ": holds the checkpoints of a different sweep (the sweep file, base scenario "
+                       "or --set changed): add --force to discard them");
+    } else if (!options.resume) {
+      throw InputError(ckpt.string() + ": holds " + std::to_string(done) + " of " + std::to_string(plan.tasks.size()) +
+                       " finished tasks of an interrupted run of this sweep: add --resume to finish it, or --force to "
+                       "start over");
+    }
+  } else if (fs::exists(ckpt, ec)) {
+    fs::remove_all(ckpt, ec);  // a folder without its header: from a run killed while creating it
+  }
+  fs::create_directories(points, ec);
+  if (ec) throw OutputError(points.string() + ": cannot create the checkpoint folder: " + ec.message());
+  io::write_text_atomic(ckpt / "sweep.json", header.dump(1) + "\n");
+
+  // Finished tasks: read back; a file that does not parse is run again.
+  std::vector<TaskResult> results(plan.tasks.size());
+  std::vector<char> have(plan.tasks.size(), 0);
+  SweepOutcome outcome;
+  for (std::size_t k = 0; k < plan.tasks.size(); ++k) {
+    const fs::path f = points / (plan.tasks[k].id + ".json");
+    if (!fs::is_regular_file(f, ec)) continue;
+    try {
+      results[k] = task_from_json(nlohmann::json::parse(read_file(f)), f.string());
+      have[k] = 1;
+      ++outcome.tasks_resumed;
+    } catch (const std::exception&) {
+    }
+  }
+  if (outcome.tasks_resumed) monitor.note("resumed " + std::to_string(outcome.tasks_resumed) + " finished tasks");
+
+  std::mutex mu;
+  std::set<std::string> warned;
+  Monitor task_monitor;
+  task_monitor.on_warning = [&](const std::string& w) {
+    {
+      std::lock_guard<std::mutex> g(mu);
+      if (!warned.insert(w).second) return;  // each distinct warning once
+    }
+    monitor.warning(w);
+  };
+  const std::uint64_t total = plan.tasks.size();
+  std::atomic<std::uint64_t> done{outcome.tasks_resumed};
+  monitor.progress("tasks", done.load(), total);
+  tbb::parallel_for(std::size_t(0), plan.tasks.size(), std::size_t(1), [&](std::size_t k) {
+    if (have[k]) return;
+    const TaskResult r = run_task(plan, plan.tasks[k], task_monitor);
+    // Commit: the JSON text is the result (reduce reads it back), so a
+    // resumed run and an uninterrupted one reduce the same bytes.
+    const std::string text = to_json(r).dump() + "\n";
+    io::write_text_atomic(points / (plan.tasks[k].id + ".json"), text);
+    results[k] = task_from_json(nlohmann::json::parse(text), plan.tasks[k].id);
+    monitor.progress("tasks", done.fetch_add(1) + 1, total);
+  });
+  outcome.tasks_run = plan.tasks.size() - outcome.tasks_resumed;
+
+  const SweepResults reduced = reduce_sweep(plan, results);
+  outcome.summary = sweep_markdown(plan, reduced);
+  write_sweep_files(plan, reduced, out);
+  out.commit();
+  fs::remove_all(ckpt, ec);
+  return outcome;
+}
+
+}  // namespace starsim::study

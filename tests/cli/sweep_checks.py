@@ -1,0 +1,234 @@
+#!/usr/bin/env python3
+"""`starsim sweep` on the real binary.
+
+  reproducible  a sweep run twice, and with --threads 1 vs 2, gives byte-identical folders
+  resume        SIGKILL in the middle of a sweep, then --resume: the folder is
+                byte-identical to an uninterrupted run, and only the missing
+                tasks ran; without --resume the checkpoints are not overwritten
+  interrupt     SIGINT: exit 130, no result folder, checkpoints kept; --resume finishes
+  studies       every built-in study in scenarios/sweeps/ runs (one replicate)
+                and writes its tables, summary and plots
+  progress      progress in tasks with an ETA on a terminal
+
+usage: sweep_checks.py STARSIM_CLI SOURCE_DIR WORK_DIR [TEST ...]
+"""
+import os
+import pty
+import re
+import select
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+CLI = SRC = WORK = None
+failures = []
+
+SWEEP = """[sweep]
+title = "check"
+base = "builtin:hu2017"
+runs = ["centre_x", "cal_x_uy0125", "cal_x_uy0375", "cal_x_uy0625", "cal_x_uy0875"]
+set = ["microstep.frames_per_position={frames}"]
+replicates = 2
+
+[[sweep.axis]]
+key = "detector.fill_x"
+linspace = [0.5, 1.0, {n}]
+"""
+
+
+def check(cond, what):
+    if not cond:
+        failures.append(what)
+        print("FAIL", what)
+
+
+def write(path, text):
+    with open(path, "w") as f:
+        f.write(text)
+
+
+def run(args, cwd, **kw):
+    return subprocess.run([CLI] + args, cwd=cwd, capture_output=True, text=True, stdin=subprocess.DEVNULL, **kw)
+
+
+def tree(root):
+    out = {}
+    for r, _, names in os.walk(root):
+        for n in names:
+            p = os.path.join(r, n)
+            with open(p, "rb") as f:
+                out[os.path.relpath(p, root)] = f.read()
+    return out
+
+
+def diff(a, b):
+    fa, fb = tree(a), tree(b)
+    return sorted(k for k in set(fa) | set(fb) if fa.get(k) != fb.get(k))
+
+
+def checkpoints(d, out):
+    p = os.path.join(d, f".{out}.starsim-sweep", "points")
+    try:
+        return [n for n in os.listdir(p) if n.endswith(".json")]
+    except FileNotFoundError:
+        return []
+
+
+def test_reproducible():
+    d = os.path.join(WORK, "reproducible")
+    os.makedirs(d)
+    write(os.path.join(d, "s.toml"), SWEEP.format(frames=3, n=4))
+    for tag, extra in (("a", []), ("b", []), ("t1", ["--threads", "1"]), ("t2", ["--threads", "2"])):
+        r = run(["sweep", "s.toml", "--out", tag, "-q"] + extra, d)
+        check(r.returncode == 0, f"reproducible: {tag}: {r.stderr}")
+    for x, y in (("a", "b"), ("a", "t1"), ("a", "t2")):
+        dd = diff(os.path.join(d, x), os.path.join(d, y))
+        check(dd == [], f"reproducible: {x} vs {y} differ in {dd}")
+    check(not os.path.exists(os.path.join(d, ".a.starsim-sweep")), "reproducible: checkpoints left after success")
+    print("reproducible: sweep folders byte-identical across reruns and --threads 1 / 2")
+
+
+def kill_midway(d, out, sig, extra=()):
+    """Starts a sweep and sends `sig` once some but not all tasks are committed."""
+    for attempt in range(5):
+        p = subprocess.Popen([CLI, "sweep", "s.toml", "--out", out, "-q"] + list(extra), cwd=d,
+                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        t0 = time.monotonic()
+        while p.poll() is None and time.monotonic() - t0 < 120:
+            if len(checkpoints(d, out)) >= 3:
+                p.send_signal(sig)
+                break
+            time.sleep(0.002)
+        _, err = p.communicate()
+        if p.returncode != 0:
+            return p.returncode, err.decode()
+        shutil.rmtree(os.path.join(d, out), ignore_errors=True)  # finished before the signal: again
+    return 0, ""
+
+
+def test_resume():
+    d = os.path.join(WORK, "resume")
+    os.makedirs(d)
+    write(os.path.join(d, "s.toml"), SWEEP.format(frames=6, n=11))
+    r = run(["sweep", "s.toml", "--out", "ref", "-q"], d)
+    check(r.returncode == 0, f"resume: reference run failed: {r.stderr}")
+    total = 22
+    rc, _ = kill_midway(d, "out", signal.SIGKILL)
+    check(rc == -signal.SIGKILL, f"resume: the sweep was not killed (rc {rc})")
+    done = len(checkpoints(d, "out"))
+    check(0 < done < total, f"resume: {done} checkpoints after the kill, want 1..{total - 1}")
+    check(not os.path.exists(os.path.join(d, "out")), "resume: a result folder after the kill")
+    r = run(["sweep", "s.toml", "--out", "out"], d)
+    check(r.returncode == 2 and "--resume" in r.stderr and len(r.stderr.splitlines()) == 1,
+          f"resume: a rerun without --resume was not refused with one line: {r.stderr!r}")
+    check(len(checkpoints(d, "out")) == done, "resume: the refused run changed the checkpoints")
+    write(os.path.join(d, "other.toml"), SWEEP.format(frames=5, n=11))
+    r = run(["sweep", "other.toml", "--out", "out", "--resume"], d)
+    check(r.returncode == 2 and "different sweep" in r.stderr, f"resume: another sweep's checkpoints were used: {r.stderr!r}")
+    r = run(["sweep", "s.toml", "--out", "out", "--resume", "-v"], d)
+    check(r.returncode == 0, f"resume: --resume failed: {r.stderr}")
+    m = re.search(r"resumed (\d+) finished tasks", r.stderr)
+    check(m is not None and int(m.group(1)) == done, f"resume: -v does not report {done} resumed tasks: {r.stderr!r}")
+    dd = diff(os.path.join(d, "ref"), os.path.join(d, "out"))
+    check(dd == [], f"resume: the resumed folder differs from an uninterrupted run in {dd}")
+    check(not os.path.exists(os.path.join(d, ".out.starsim-sweep")), "resume: checkpoints left after success")
+    print(f"resume: killed after {done} of {total} tasks; --resume ran the rest; folder byte-identical to one run")
+
+
+def test_interrupt():
+    d = os.path.join(WORK, "interrupt")
+    os.makedirs(d)
+    write(os.path.join(d, "s.toml"), SWEEP.format(frames=6, n=11))
+    rc, err = kill_midway(d, "out", signal.SIGINT)
+    check(rc == 130, f"interrupt: exit {rc}, want 130")
+    check(len(err.strip().splitlines()) == 1, f"interrupt: stderr is not one line: {err!r}")
+    check(not os.path.exists(os.path.join(d, "out")), "interrupt: a result folder after SIGINT")
+    check(len(checkpoints(d, "out")) > 0, "interrupt: no checkpoints kept")
+    r = run(["sweep", "s.toml", "--out", "out", "--resume", "-q"], d)
+    check(r.returncode == 0 and os.path.isfile(os.path.join(d, "out", "results.csv")),
+          f"interrupt: --resume did not finish: {r.stderr}")
+    r = run(["sweep", "s.toml", "--out", "fresh", "--resume", "-q"], d)
+    check(r.returncode == 0, f"interrupt: --resume without checkpoints must start afresh: {r.stderr}")
+    dd = diff(os.path.join(d, "out"), os.path.join(d, "fresh"))
+    check(dd == [], f"interrupt: resumed and fresh folders differ in {dd}")
+    print("interrupt: SIGINT exits 130 keeping checkpoints; --resume finishes to the same bytes")
+
+
+def test_studies():
+    d = os.path.join(WORK, "studies")
+    os.makedirs(d)
+    folder = os.path.join(SRC, "scenarios", "sweeps")
+    names = sorted(n for n in os.listdir(folder) if n.endswith(".toml"))
+    check(len(names) >= 10, f"studies: only {len(names)} built-in studies")
+    for n in names:
+        out = os.path.join(d, n[:-5])
+        # One replicate and 5 frames per position keep the check short; the
+        # files themselves are what the README documents.
+        text = open(os.path.join(folder, n)).read()
+        text = re.sub(r"^replicates = \d+$", "replicates = 1", text, flags=re.M)
+        write(os.path.join(d, n), text.replace('base = "builtin:hu2017"', 'base = "builtin:hu2017"\n'
+                                               'set = ["microstep.frames_per_position=5"]', 1)
+              if "set = [" not in text else text)
+        r = run(["sweep", os.path.join(d, n), "--out", out, "-q"], d)
+        check(r.returncode == 0, f"studies: {n}: {r.stderr.strip()}")
+        if r.returncode != 0:
+            continue
+        for f in ("results.csv", "results.json", "summary.md", "findings.csv", "points.csv"):
+            check(os.path.isfile(os.path.join(out, f)), f"studies: {n}: no {f}")
+        plots = os.listdir(os.path.join(out, "plots")) if os.path.isdir(os.path.join(out, "plots")) else []
+        check(any(p.endswith(".png") for p in plots) and any(p.endswith(".svg") for p in plots),
+              f"studies: {n}: no PNG and SVG plots")
+        rows = open(os.path.join(out, "results.csv")).read().count("\n")
+        check(rows > 10, f"studies: {n}: results.csv has {rows} lines")
+    print(f"studies: {len(names)} built-in studies run and write tables, summary and plots")
+
+
+def test_progress():
+    d = os.path.join(WORK, "progress")
+    os.makedirs(d)
+    write(os.path.join(d, "s.toml"), SWEEP.format(frames=6, n=6))
+    master, slave = pty.openpty()
+    p = subprocess.Popen([CLI, "sweep", "s.toml", "--out", "o"], cwd=d, stdin=subprocess.DEVNULL,
+                         stdout=subprocess.DEVNULL, stderr=slave)
+    os.close(slave)
+    seen = b""
+    while True:
+        r, _, _ = select.select([master], [], [], 60)
+        if not r:
+            break
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        seen += chunk
+    p.wait()
+    os.close(master)
+    text = seen.decode("utf-8", "replace")
+    check(p.returncode == 0, "progress: sweep on a terminal failed")
+    check(re.search(r"tasks \d+/12", text) is not None, f"progress: no task count: {text[-200:]!r}")
+    check("ETA" in text, "progress: no ETA on the terminal")
+    print("progress: task count and ETA on a terminal")
+
+
+TESTS = {"reproducible": test_reproducible, "resume": test_resume, "interrupt": test_interrupt,
+         "studies": test_studies, "progress": test_progress}
+
+
+def main():
+    global CLI, SRC, WORK
+    CLI, SRC, WORK = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2]), os.path.abspath(sys.argv[3])
+    names = sys.argv[4:] or list(TESTS)
+    shutil.rmtree(WORK, ignore_errors=True)
+    os.makedirs(WORK)
+    for n in names:
+        TESTS[n]()
+    print(f"{len(failures)} failure(s)")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -14,16 +14,16 @@
 usage: output_folders.py STARSIM_CLI WORK_DIR [TEST ...]
 """
 import os
-import pty
 import random
 import re
 import resource
-import select
 import shutil
 import signal
 import subprocess
 import sys
 import time
+
+from cli_common import stderr_on_terminal, tree_diff
 
 CLI = None
 WORK = None
@@ -263,18 +263,7 @@ def test_signals():
           "no partial output, no staging or lock left")
 
 
-def same_tree(a, b):
-    def files(root):
-        out = {}
-        for r, _, names in os.walk(root):
-            for n in names:
-                p = os.path.join(r, n)
-                with open(p, "rb") as f:
-                    out[os.path.relpath(p, root)] = f.read()
-        return out
-    fa, fb = files(a), files(b)
-    diff = sorted(k for k in set(fa) | set(fb) if fa.get(k) != fb.get(k))
-    return diff
+same_tree = tree_diff
 
 
 def test_reproducible():
@@ -321,26 +310,8 @@ def test_progress():
     s = os.path.join(d, "s.toml")
     write(s, RENDER.format(frames=60, seed=3))
     # On a terminal: progress with an ETA on stderr.
-    master, slave = pty.openpty()
-    p = subprocess.Popen([CLI, "render", s, "--out", os.path.join(d, "o1")], cwd=d, stdin=subprocess.DEVNULL,
-                         stdout=subprocess.DEVNULL, stderr=slave)
-    os.close(slave)
-    seen = b""
-    while True:
-        r, _, _ = select.select([master], [], [], 30)
-        if not r:
-            break
-        try:
-            chunk = os.read(master, 4096)
-        except OSError:
-            break
-        if not chunk:
-            break
-        seen += chunk
-    p.wait()
-    os.close(master)
-    text = seen.decode("utf-8", "replace")
-    check(p.returncode == 0, "progress: render on a terminal failed")
+    rc, text = stderr_on_terminal([CLI, "render", s, "--out", os.path.join(d, "o1")], d, 30)
+    check(rc == 0, "progress: render on a terminal failed")
     check(re.search(r"frames \d+/60", text) is not None, f"progress: no frame count on the terminal: {text[-200:]!r}")
     check("ETA" in text, "progress: no ETA on the terminal")
     # Piped: no progress; -q: nothing on stdout either.

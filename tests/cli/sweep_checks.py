@@ -13,14 +13,14 @@
 usage: sweep_checks.py STARSIM_CLI SOURCE_DIR WORK_DIR [TEST ...]
 """
 import os
-import pty
 import re
-import select
 import shutil
 import signal
 import subprocess
 import sys
 import time
+
+from cli_common import stderr_on_terminal, tree_diff
 
 CLI = SRC = WORK = None
 failures = []
@@ -53,19 +53,7 @@ def run(args, cwd, **kw):
     return subprocess.run([CLI] + args, cwd=cwd, capture_output=True, text=True, stdin=subprocess.DEVNULL, **kw)
 
 
-def tree(root):
-    out = {}
-    for r, _, names in os.walk(root):
-        for n in names:
-            p = os.path.join(r, n)
-            with open(p, "rb") as f:
-                out[os.path.relpath(p, root)] = f.read()
-    return out
-
-
-def diff(a, b):
-    fa, fb = tree(a), tree(b)
-    return sorted(k for k in set(fa) | set(fb) if fa.get(k) != fb.get(k))
+diff = tree_diff
 
 
 def checkpoints(d, out):
@@ -189,26 +177,8 @@ def test_progress():
     d = os.path.join(WORK, "progress")
     os.makedirs(d)
     write(os.path.join(d, "s.toml"), SWEEP.format(frames=6, n=6))
-    master, slave = pty.openpty()
-    p = subprocess.Popen([CLI, "sweep", "s.toml", "--out", "o"], cwd=d, stdin=subprocess.DEVNULL,
-                         stdout=subprocess.DEVNULL, stderr=slave)
-    os.close(slave)
-    seen = b""
-    while True:
-        r, _, _ = select.select([master], [], [], 60)
-        if not r:
-            break
-        try:
-            chunk = os.read(master, 4096)
-        except OSError:
-            break
-        if not chunk:
-            break
-        seen += chunk
-    p.wait()
-    os.close(master)
-    text = seen.decode("utf-8", "replace")
-    check(p.returncode == 0, "progress: sweep on a terminal failed")
+    rc, text = stderr_on_terminal([CLI, "sweep", "s.toml", "--out", "o"], d, 60)
+    check(rc == 0, "progress: sweep on a terminal failed")
     check(re.search(r"tasks \d+/12", text) is not None, f"progress: no task count: {text[-200:]!r}")
     check("ETA" in text, "progress: no ETA on the terminal")
     print("progress: task count and ETA on a terminal")

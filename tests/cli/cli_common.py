@@ -1,0 +1,41 @@
+"""Helpers shared by the command-line test scripts in tests/cli/."""
+import os
+import pty
+import select
+import subprocess
+
+
+def stderr_on_terminal(args, cwd, timeout=60):
+    """Runs `args` with stderr on a pseudo-terminal; returns (exit code, what it printed there)."""
+    master, slave = pty.openpty()
+    p = subprocess.Popen(args, cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=slave)
+    os.close(slave)
+    seen = b""
+    while True:
+        r, _, _ = select.select([master], [], [], timeout)
+        if not r:
+            break
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        seen += chunk
+    p.wait()
+    os.close(master)
+    return p.returncode, seen.decode("utf-8", "replace")
+
+
+def tree_diff(a, b):
+    """Relative paths of the files that differ between folders a and b (or exist in one only)."""
+    def files(root):
+        out = {}
+        for r, _, names in os.walk(root):
+            for n in names:
+                p = os.path.join(r, n)
+                with open(p, "rb") as f:
+                    out[os.path.relpath(p, root)] = f.read()
+        return out
+    fa, fb = files(a), files(b)
+    return sorted(k for k in set(fa) | set(fb) if fa.get(k) != fb.get(k))

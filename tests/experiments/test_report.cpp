@@ -2,6 +2,8 @@
 // and fitted models applied from their JSON files (starsim compensate).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -75,6 +77,30 @@ TEST_CASE("the Table 1 reproduction runs and the centre's uncompensated std(DX) 
   CHECK(two->err_std_after < one->err_std_after);
 }
 
+TEST_CASE("the terminal summary fits on one screen and points to the full report", "[report]") {
+  const MicrostepResults r = compute_microstep(default_microstep_scenario());
+  const std::string sum = microstep_summary(r), full = microstep_markdown(r);
+  CHECK(std::count(sum.begin(), sum.end(), '\n') <= 40);
+  CHECK(sum.find("Table 1 of Hu 2017") != std::string::npos);
+  CHECK(sum.find("report.md") != std::string::npos);
+  CHECK(full.find("## Both metrics") != std::string::npos);
+  CHECK(sum.find("## Both metrics") == std::string::npos);
+}
+
+TEST_CASE("the 0 and 8 deg runs are plotted together before and after the centre's formula, std in the legend",
+          "[report]") {
+  const auto dir = fresh_dir("pair");
+  const MicrostepResults r = compute_microstep(default_microstep_scenario());
+  write_microstep_report(r, dir.string());
+  const auto svg = slurp(dir / "plots/table1_centre_edge.svg");
+  const double before = analysis::sample_std(r.find("edge_x")->x->DX);
+  char want[64];
+  std::snprintf(want, sizeof want, "edge_x before (std %.4f px)", before);
+  CHECK(svg.find(want) != std::string::npos);
+  CHECK(svg.find("centre_x after (std ") != std::string::npos);
+  CHECK(std::filesystem::exists(dir / "plots/table1_centre_edge.png"));
+}
+
 TEST_CASE("the report writes Markdown CSV JSON SVG and model files atomically", "[report]") {
   const std::string runs = kThreeCalibrationRuns + R"([[microstep.run]]
 name = "d"
@@ -91,8 +117,13 @@ start_ux = 0.3
   for (const char* f : {"report.json", "table1.csv", "metrics.csv", "transfer.csv", "scenario.toml", "runs/a.csv",
                         "runs/d.csv", "models/x_polynomial.json", "models/x_fourier2d.json",
                         "models/correction_integrated.json", "plots/d_x_dx_vs_ux.svg", "plots/d_x_residuals.svg",
-                        "plots/d_x_position_error.svg"})
+                        "plots/d_x_position_error.svg", "plots/d_x_steps.svg", "plots/a_x_steps.png",
+                        "plots/a_x_dx_vs_ux.png"})
     CHECK(std::filesystem::exists(dir / f));
+  CHECK(!std::filesystem::exists(dir / "plots/d_x_steps.png"));  // PNG copies for the Table 1 runs only
+  const auto steps = slurp(dir / "plots/a_x_steps.svg");
+  CHECK(steps.find("locked steps (") != std::string::npos);
+  CHECK(steps.find("DX (std ") != std::string::npos);
   const io::CsvTable t1 = io::read_csv(dir / "table1.csv");
   CHECK(t1.rows() == 1);
   CHECK(t1.number(0, t1.column("before_seed")) == 0.0419);
@@ -189,7 +220,7 @@ TEST_CASE("plot ticks are 1 2 5 steps covering the range and the SVG has its lab
   p.title = "DX <vs> UX";
   p.x_label = "UX";
   p.y_label = "DX (px)";
-  p.series.push_back({"data", {0.0, 0.5, 1.0}, {0.0, 1.0, std::nan("")}, PlotSeries::Style::Markers, "red"});
+  p.series.push_back({"data", {0.0, 0.5, 1.0}, {0.0, 1.0, std::nan("")}, PlotSeries::Style::Markers, "red", {}, {}});
   const std::string svg = render_svg(p);
   CHECK(svg.find("DX &lt;vs&gt; UX") != std::string::npos);
   CHECK(svg.find(">DX (px)</text>") != std::string::npos);

@@ -14,6 +14,7 @@
 #include "starsim/experiments/svg_plot.h"
 #include "starsim/io/csv.h"
 #include "starsim/io/output_dir.h"
+#include "starsim/io/svg_raster.h"
 #include "starsim/optics/camera.h"
 #include "text_util.h"
 
@@ -559,7 +560,8 @@ void write_plots(const MicrostepResults& r, io::OutputDir& out) {
       p1.y_label = D + " = dx - mean(dx) (px)";
       p1.x_min = 0.0;
       p1.x_max = 1.0;
-      p1.series.push_back({D + " measured", ux, s->DX, PlotSeries::Style::Markers, "#1f77b4", {}, {}});
+      p1.series.push_back({D + " measured (std " + fixed(analysis::sample_std(s->DX), 4) + " px)", ux, s->DX,
+                           PlotSeries::Style::Markers, "#1f77b4", {}, {}});
       PlotSpec p2;
       p2.title = run.measured.spec.name + ": residual after compensation, dx_c = P(" + U + ") - " + D;
       p2.x_label = p1.x_label;
@@ -590,6 +592,7 @@ void write_plots(const MicrostepResults& r, io::OutputDir& out) {
             p1.series.push_back(curve);
             PlotSeries res{label, ux, {}, PlotSeries::Style::Markers, color, {}, {}};
             for (std::size_t i = 0; i < ux.size(); ++i) res.y.push_back(model.evaluate(ux[i]) - s->DX[i]);
+            res.label += " (std " + fixed(analysis::sample_std(res.y), 4) + " px)";
             p2.series.push_back(res);
           } else {
             const std::vector<double> xc = analysis::corrected_positions(model, *s);
@@ -599,10 +602,65 @@ void write_plots(const MicrostepResults& r, io::OutputDir& out) {
           }
         }
       }
-      io::write_text_atomic(out.path(base + "_dx_vs_ux.svg"), render_svg(p1));
-      io::write_text_atomic(out.path(base + "_residuals.svg"), render_svg(p2));
-      io::write_text_atomic(out.path(base + "_position_error.svg"), render_svg(p3));
+      // DX and UX against the step index: the locked steps, invisible in DX
+      // against UX (they pile up on one point), show as runs of equal UX.
+      PlotSpec p4;
+      p4.title = run.measured.spec.name + ": " + D + " and " + U + " against the step index";
+      p4.x_label = "step index i";
+      p4.y_label = D + " (px); " + U + " (px, sub-pixel coordinate)";
+      std::vector<double> idx, locked_i, locked_u;
+      for (std::size_t i = 0; i < s->steps(); ++i) {
+        idx.push_back(double(i));
+        if (std::abs(s->dx[i]) < 0.2 * std::abs(s->mean_dx)) locked_i.push_back(double(i)), locked_u.push_back(ux[i]);
+      }
+      p4.series.push_back({U + " of the step's start", idx, ux, PlotSeries::Style::Line, "#7f7f7f", {}, {}});
+      p4.series.push_back({"locked steps (" + std::to_string(locked_i.size()) + " of " + std::to_string(s->steps()) +
+                               ": |dx| < 20% of the mean step)",
+                           locked_i, locked_u, PlotSeries::Style::Markers, "#d62728", {}, {}});
+      p4.series.push_back({D + " (std " + fixed(analysis::sample_std(s->DX), 4) + " px)", idx, s->DX,
+                           PlotSeries::Style::Line, "#1f77b4", {}, {}});
+      const bool table1 = run.measured.spec.name == r.scenario.report.table1_centre ||
+                          run.measured.spec.name == r.scenario.report.table1_edge ||
+                          run.measured.spec.name == r.scenario.report.table1_diagonal;
+      for (const auto& [name, plot] : {std::pair<std::string, const PlotSpec*>{"_dx_vs_ux", &p1}, {"_residuals", &p2},
+                                       {"_position_error", &p3}, {"_steps", &p4}}) {
+        const std::string svg = render_svg(*plot);
+        io::write_text_atomic(out.path(base + name + ".svg"), svg);
+        if (table1) io::write_bytes_atomic(out.path(base + name + ".png"), io::svg_to_png(svg));
+      }
     }
+  }
+  // The seed's Figs. 6 and 8 side by side: the 0 deg run and the 8 deg run,
+  // before and after the centre's polynomial, against UX, std in the legend.
+  const StudyRun* centre = r.find(r.scenario.report.table1_centre);
+  const StudyRun* edge = r.find(r.scenario.report.table1_edge);
+  const AxisModels* xm = r.models(Axis::X);
+  const auto poly = xm ? xm->models.find("polynomial") : decltype(xm->models.find(""))();
+  if (centre && edge && centre->x && edge->x && xm && poly != xm->models.end()) {
+    PlotSpec p;
+    p.title = "Table 1 rows 0 and 8 deg: DX before and dx_c after the centre's polynomial";
+    p.x_label = "UX (sub-pixel coordinate of the step's start)";
+    p.y_label = "DX before, dx_c = P(UX) - DX after (px)";
+    p.x_min = 0.0;
+    p.x_max = 1.0;
+    p.height_px = 460;
+    const char* colours[2][2] = {{"#9ecae1", "#08519c"}, {"#fdae6b", "#a63603"}};
+    int k = 0;
+    for (const StudyRun* run : {centre, edge}) {
+      const analysis::AxisSeries& sx = *run->x;
+      const std::vector<double> u(sx.ux.begin(), sx.ux.begin() + std::ptrdiff_t(sx.steps()));
+      std::vector<double> after;
+      for (std::size_t i = 0; i < u.size(); ++i) after.push_back(poly->second->evaluate(u[i]) - sx.DX[i]);
+      const std::string n = run->measured.spec.name;
+      p.series.push_back({n + " before (std " + fixed(analysis::sample_std(sx.DX), 4) + " px)", u, sx.DX,
+                          PlotSeries::Style::Markers, colours[k][0], {}, {}});
+      p.series.push_back({n + " after (std " + fixed(analysis::sample_std(after), 4) + " px)", u, after,
+                          PlotSeries::Style::Markers, colours[k][1], {}, {}});
+      ++k;
+    }
+    const std::string svg = render_svg(p);
+    io::write_text_atomic(out.path("plots/table1_centre_edge.svg"), svg);
+    io::write_bytes_atomic(out.path("plots/table1_centre_edge.png"), io::svg_to_png(svg));
   }
 }
 
@@ -633,6 +691,25 @@ std::string microstep_markdown(const MicrostepResults& r) {
   markdown_methods(o, r);
   markdown_findings(o, r);
   markdown_notes(o, r);
+  return o.str();
+}
+
+std::string microstep_summary(const MicrostepResults& r) {
+  std::ostringstream o;
+  markdown_header(o, r);
+  markdown_table1(o, r);
+  std::ostringstream f;
+  markdown_findings(f, r);
+  std::istringstream in(f.str());
+  std::string line;
+  int kept = 0, total = 0;
+  std::ostringstream bullets;
+  while (std::getline(in, line))
+    if (line.rfind("- ", 0) == 0 && ++total <= 5) bullets << line << "\n", ++kept;
+  if (kept) o << "## Key findings\n\n" << bullets.str();
+  if (total > kept) o << "- ... " << (total - kept) << " more in report.md\n";
+  o << "\nThe full report (transfer of the formulas, both metrics for every run and method, notes) is report.md; "
+       "plots in plots/.\n";
   return o.str();
 }
 
@@ -672,11 +749,11 @@ std::string run_microstep(const MicrostepScenario& s, const std::string& out_dir
   // The output folder is locked and checked before the (long) measurement.
   io::OutputDir out(out_dir, {options.force, "microstep"});
   const MicrostepResults r = compute_microstep(s, options.monitor);
-  std::string md = write_microstep_files(r, out);
+  write_microstep_files(r, out);
   out.commit();
   options.monitor.note("measured in " + fixed(r.seconds_measure, 2) + " s, fitted and evaluated in " +
                          fixed(r.seconds_fit, 3) + " s");
-  return md;
+  return microstep_summary(r);
 }
 
 }  // namespace starsim::experiments

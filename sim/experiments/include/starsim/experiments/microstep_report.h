@@ -16,7 +16,10 @@
 // | runs/RUN.csv                  | per position: angles, truth, mean centroid, std error, UX, dx, DX |
 // | models/AXIS_METHOD.json       | each fitted model (analysis::to_json, with provenance) |
 // | models/correction_METHOD.json | x and y position models as a correction set (compensate) |
-// | plots/RUN_AXIS_*.svg          | DX vs UX with fits, residuals, position error vs UX  |
+// | plots/RUN_AXIS_*.svg          | DX vs UX with fits, residuals, position error vs UX, |
+// |                               | DX and UX against the step index (PNG too for the    |
+// |                               | Table 1 runs)                                        |
+// | plots/table1_centre_edge.*    | 0 and 8 deg runs before / after (Figs. 6 and 8)      |
 // | scenario.toml                 | the scenario text                                    |
 #include <string>
 
@@ -49,10 +52,14 @@ struct MicrostepOptions {
   bool force = false;  // replace a non-empty folder that is not a starsim run
   Monitor monitor;     // warnings, progress per turntable position, timings (note)
 };
-// Locks out_dir, runs compute_microstep, writes the files, commits.
+// Locks out_dir, runs compute_microstep, writes the files, commits; returns
+// microstep_summary() (what `starsim microstep` prints).
 std::string run_microstep(const MicrostepScenario& s, const std::string& out_dir, const MicrostepOptions& options = {});
 
 // The Markdown report alone (no files).
 std::string microstep_markdown(const MicrostepResults& r);
+// The part of it that fits on one screen: the header, Table 1 beside the
+// seed's figures and the first key findings, pointing to report.md.
+std::string microstep_summary(const MicrostepResults& r);
 
 }  // namespace starsim::experiments

@@ -1,9 +1,6 @@
 // The compensation study (microstep_study.h): measure, fit, evaluate.
 #include "starsim/experiments/microstep_study.h"
 
-#include <tbb/parallel_for.h>
-
-#include <atomic>
 #include <chrono>
 #include <set>
 
@@ -11,6 +8,7 @@
 #include "starsim/analysis/compensation_integrated.h"
 #include "starsim/analysis/compensation_series.h"
 #include "starsim/core/error.h"
+#include "starsim/core/experiment.h"
 #include "text_util.h"
 
 namespace starsim::experiments {
@@ -160,26 +158,33 @@ const MethodResult* MicrostepResults::result(const std::string& run, Axis a, con
   return nullptr;
 }
 
-MicrostepResults compute_microstep(const MicrostepScenario& s, const Monitor& monitor) {
+MicrostepExperiment::MicrostepExperiment(MicrostepScenario s, Monitor monitor)
+    : s_(std::move(s)), monitor_(std::move(monitor)) {}
+
+std::vector<std::string> MicrostepExperiment::plan() const {
+  std::vector<std::string> names;
+  for (const auto& r : s_.runs) names.push_back(r.name);
+  return names;
+}
+
+std::uint64_t MicrostepExperiment::positions_to_simulate() const {
+  std::uint64_t total = 0;
+  for (const auto& run : s_.runs) total += run.frames_csv.empty() ? std::uint64_t(s_.microstep.positions) : 0;
+  return total;
+}
+
+MeasuredRun MicrostepExperiment::run(std::size_t task) const {
+  const std::uint64_t total = positions_to_simulate();
+  const PositionTick tick = [&] { monitor_.progress("positions", done_->fetch_add(1) + 1, total); };
+  return measure_run(s_, s_.runs[task], tick);
+}
+
+MicrostepResults MicrostepExperiment::reduce(std::vector<MeasuredRun> measured) const {
+  const MicrostepScenario& s = s_;
   MicrostepResults out;
   out.scenario = s;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (const auto& run : s.runs)
-    if (run.frames_csv.empty())
-      if (const double kept = run_flux_kept(s, run); 1.0 - kept > 2.0 * s.base.render.flux_eps + 1e-12)
-        monitor.warning(s.base.file + ": run '" + run.name + "': " + detail::fixed(100.0 * (1.0 - kept), 3) +
-                        "% of the star's flux falls outside its rendered window (microstep.window_px = " +
-                        std::to_string(s.microstep.window_px) + ", render.max_radius_px = " +
-                        std::to_string(s.base.render.max_radius_px) + ")");
-  std::uint64_t total = 0;
-  for (const auto& run : s.runs) total += run.frames_csv.empty() ? std::uint64_t(s.microstep.positions) : 0;
-  std::atomic<std::uint64_t> done{0};
-  const PositionTick tick = [&] { monitor.progress("positions", done.fetch_add(1) + 1, total); };
-  if (total) monitor.progress("positions", 0, total);
-  out.runs.resize(s.runs.size());
-  tbb::parallel_for(std::size_t(0), s.runs.size(), [&](std::size_t i) {
-    out.runs[i].measured = measure_run(s, s.runs[i], tick);
-  });
+  out.runs.resize(measured.size());
+  for (std::size_t i = 0; i < measured.size(); ++i) out.runs[i].measured = std::move(measured[i]);
   for (auto& r : out.runs) {
     const RunAxes a = run_axes(r.measured.spec);
     try {
@@ -190,7 +195,6 @@ MicrostepResults compute_microstep(const MicrostepScenario& s, const Monitor& mo
                        "): " + e.reason());
     }
   }
-  const auto t1 = std::chrono::steady_clock::now();
   if (!s.compensation.reference_x.empty()) out.x_models = fit_axis(s, out.runs, Axis::X, s.compensation.reference_x);
   if (!s.compensation.reference_y.empty()) out.y_models = fit_axis(s, out.runs, Axis::Y, s.compensation.reference_y);
 
@@ -221,10 +225,29 @@ MicrostepResults compute_microstep(const MicrostepScenario& s, const Monitor& mo
       }
     }
   }
+  return out;
+}
+
+MicrostepResults compute_microstep(const MicrostepScenario& s, const Monitor& monitor) {
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const auto& run : s.runs)
+    if (run.frames_csv.empty())
+      if (const double kept = run_flux_kept(s, run); 1.0 - kept > 2.0 * s.base.render.flux_eps + 1e-12)
+        monitor.warning(s.base.file + ": run '" + run.name + "': " + detail::fixed(100.0 * (1.0 - kept), 3) +
+                        "% of the star's flux falls outside its rendered window (microstep.window_px = " +
+                        std::to_string(s.microstep.window_px) + ", render.max_radius_px = " +
+                        std::to_string(s.base.render.max_radius_px) + ")");
+  const MicrostepExperiment e(s, monitor);
+  if (const std::uint64_t total = e.positions_to_simulate()) monitor.progress("positions", 0, total);
+  std::vector<MeasuredRun> runs = run_tasks(e);
+  const auto t1 = std::chrono::steady_clock::now();
+  MicrostepResults out = e.reduce(std::move(runs));
   const auto t2 = std::chrono::steady_clock::now();
   out.seconds_measure = std::chrono::duration<double>(t1 - t0).count();
   out.seconds_fit = std::chrono::duration<double>(t2 - t1).count();
   return out;
 }
+
+static_assert(Experiment<MicrostepExperiment>);
 
 }  // namespace starsim::experiments

@@ -5,9 +5,11 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
+#include <mutex>
 #include <sstream>
 
 #include "starsim/core/error.h"
+#include "starsim/core/experiment.h"
 #include "starsim/io/exr.h"
 #include "starsim/io/fits.h"
 #include "starsim/io/output_dir.h"
@@ -26,6 +28,36 @@ std::string frame_name(int f, const char* ext) {
 }
 
 }  // namespace
+
+RenderExperiment::RenderExperiment(const Scene& scene, int frames, std::uint64_t seed)
+    : scene_(scene), frames_(frames), seed_(seed), expected_(scene.expected_electrons(scene.frame())),
+      patterns_(scene.detector().fixed_pattern(seed, scene.frame())) {}
+
+std::vector<std::string> RenderExperiment::plan() const {
+  std::vector<std::string> labels;
+  for (int f = 0; f < frames_; ++f) {
+    std::string n = frame_name(f, "");
+    n.pop_back();  // "frame_0003."
+    labels.push_back(n);
+  }
+  return labels;
+}
+
+ImageF RenderExperiment::run(std::size_t frame) const {
+  return scene_.detector().expose(expected_, scene_.scenario().exposure_s, seed_, std::uint32_t(frame), &patterns_);
+}
+
+std::vector<io::TruthRow> RenderExperiment::reduce(std::vector<ImageF> frames) const {
+  std::vector<io::TruthRow> truth;
+  for (std::size_t f = 0; f < frames.size(); ++f)
+    for (const auto& st : scene_.stars())
+      truth.push_back({int(f), st.id, st.x_px, st.y_px, st.electrons,
+                       st.magnitude ? *st.magnitude : std::numeric_limits<double>::quiet_NaN(), st.field_x_deg,
+                       st.field_y_deg, st.in_frame, st.flux_in_frame_e});
+  return truth;
+}
+
+static_assert(Experiment<RenderExperiment>);
 
 std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt) {
   if (opt.out_dir.empty()) throw InputError("--out: an output folder is required");
@@ -57,31 +89,33 @@ std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt
   meta.scenario = scenario.text;
 
   const Window full = scene.frame();
-  const ImageD expected = scene.expected_electrons(full);
-  const auto patterns = scene.detector().fixed_pattern(seed, full);
+  const RenderExperiment e(scene, frames, seed);
   std::vector<io::Channel> channels;
   if (scenario.output.electrons_channel)
     channels.push_back({"electrons",
-                        convert<float>(scene.detector().mean_electrons(expected, scenario.exposure_s, seed, &patterns)),
+                        convert<float>(scene.detector().mean_electrons(e.expected(), scenario.exposure_s, seed,
+                                                                       &e.patterns())),
                         "electron"});
 
-  std::vector<io::TruthRow> truth;
   opt.monitor.progress("frames", 0, std::uint64_t(frames));
   const auto t0 = std::chrono::steady_clock::now();
-  for (int f = 0; f < frames; ++f) {
-    const ImageF dn = scene.detector().expose(expected, scenario.exposure_s, seed, std::uint32_t(f), &patterns);
-    meta.frame = f;
+  // Frames are rendered in parallel and written as they finish, one file at
+  // a time (the writers share library state), then released.
+  std::mutex write_mutex;
+  std::uint64_t written = 0;
+  const CommitFn<RenderExperiment> commit = [&](std::size_t f, ImageF& dn) {
+    std::lock_guard<std::mutex> lock(write_mutex);
+    io::FrameMeta m = meta;
+    m.frame = int(f);
     for (const auto& fmt : formats) {
-      if (fmt == "exr") io::write_exr(out.path(frame_name(f, "exr")), dn, meta, channels);
-      if (fmt == "png") io::write_png(out.path(frame_name(f, "png")), dn, meta);
-      if (fmt == "fits") io::write_fits(out.path(frame_name(f, "fits")), dn, meta);
+      if (fmt == "exr") io::write_exr(out.path(frame_name(int(f), "exr")), dn, m, channels);
+      if (fmt == "png") io::write_png(out.path(frame_name(int(f), "png")), dn, m);
+      if (fmt == "fits") io::write_fits(out.path(frame_name(int(f), "fits")), dn, m);
     }
-    for (const auto& st : scene.stars())
-      truth.push_back({f, st.id, st.x_px, st.y_px, st.electrons,
-                       st.magnitude ? *st.magnitude : std::numeric_limits<double>::quiet_NaN(),
-                       st.field_x_deg, st.field_y_deg, st.in_frame, st.flux_in_frame_e});
-    opt.monitor.progress("frames", std::uint64_t(f) + 1, std::uint64_t(frames));
-  }
+    dn = ImageF();
+    opt.monitor.progress("frames", ++written, std::uint64_t(frames));
+  };
+  const std::vector<io::TruthRow> truth = run_experiment(e, commit);
   io::write_truth_csv(out.path("truth.csv"), truth);
   io::write_truth_json(out.path("truth.json"), truth);
   io::write_text_atomic(out.path("scenario.toml"), scenario.text);

@@ -1,15 +1,15 @@
 // The sweep runner (sweep_run.h): parallel tasks, checkpoints, resume.
-#include <tbb/parallel_for.h>
-
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "starsim/core/error.h"
+#include "starsim/core/experiment.h"
 #include "starsim/core/limits.h"
 #include "starsim/core/rng.h"
 #include "starsim/study/sweep_run.h"
@@ -38,6 +38,14 @@ std::string read_file(const fs::path& p) {
 }
 
 }  // namespace
+
+std::vector<std::string> SweepExperiment::plan() const {
+  std::vector<std::string> ids;
+  for (const auto& t : plan_.tasks) ids.push_back(t.id);
+  return ids;
+}
+
+static_assert(Experiment<SweepExperiment>);
 
 SweepOutcome run_sweep(const SweepPlan& plan, const std::string& out_dir, const SweepOptions& options) {
   const Monitor& monitor = options.monitor;
@@ -75,15 +83,13 @@ SweepOutcome run_sweep(const SweepPlan& plan, const std::string& out_dir, const 
   io::write_text_atomic(ckpt / "sweep.json", header.dump(1) + "\n");
 
   // Finished tasks: read back; a file that does not parse is run again.
-  std::vector<TaskResult> results(plan.tasks.size());
-  std::vector<char> have(plan.tasks.size(), 0);
+  std::vector<std::optional<TaskResult>> known(plan.tasks.size());
   SweepOutcome outcome;
   for (std::size_t k = 0; k < plan.tasks.size(); ++k) {
     const fs::path f = points / (plan.tasks[k].id + ".json");
     if (!fs::is_regular_file(f, ec)) continue;
     try {
-      results[k] = task_from_json(nlohmann::json::parse(read_file(f)), f.string());
-      have[k] = 1;
+      known[k] = task_from_json(nlohmann::json::parse(read_file(f)), f.string());
       ++outcome.tasks_resumed;
     } catch (const std::exception&) {
     }
@@ -100,19 +106,19 @@ SweepOutcome run_sweep(const SweepPlan& plan, const std::string& out_dir, const 
     }
     monitor.warning(w);
   };
+  const SweepExperiment experiment(plan, task_monitor);
   const std::uint64_t total = plan.tasks.size();
   std::atomic<std::uint64_t> done{outcome.tasks_resumed};
   monitor.progress("tasks", done.load(), total);
-  tbb::parallel_for(std::size_t(0), plan.tasks.size(), std::size_t(1), [&](std::size_t k) {
-    if (have[k]) return;
-    const TaskResult r = run_task(plan, plan.tasks[k], task_monitor);
-    // Commit: the JSON text is the result (reduce reads it back), so a
-    // resumed run and an uninterrupted one reduce the same bytes.
+  // Commit: the JSON text is the result (reduce reads it back), so a resumed
+  // run and an uninterrupted one reduce the same bytes.
+  const CommitFn<SweepExperiment> commit = [&](std::size_t k, TaskResult& r) {
     const std::string text = to_json(r).dump() + "\n";
     io::write_text_atomic(points / (plan.tasks[k].id + ".json"), text);
-    results[k] = task_from_json(nlohmann::json::parse(text), plan.tasks[k].id);
+    r = task_from_json(nlohmann::json::parse(text), plan.tasks[k].id);
     monitor.progress("tasks", done.fetch_add(1) + 1, total);
-  });
+  };
+  const std::vector<TaskResult> results = run_tasks(experiment, std::move(known), commit);
   outcome.tasks_run = plan.tasks.size() - outcome.tasks_resumed;
 
   const SweepResults reduced = reduce_sweep(plan, results);

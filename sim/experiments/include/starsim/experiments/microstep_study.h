@@ -17,7 +17,10 @@
 // | position   | position | reference run    | x - true ~ Fourier K of UX, fitted directly      |
 // | fourier2d  | position | all calibration runs along the axis | e(UX, UY), Ku x Kv harmonics (ours) |
 // Position models are applied as x - e(UX, UY) to each centroid.
+#include <atomic>
+#include <cstdint>
 #include <limits>
+#include <memory>
 #include <map>
 #include <optional>
 #include <string>
@@ -77,11 +80,34 @@ struct MicrostepResults {
   }
 };
 
-// Measures every run, fits, evaluates. InputError naming the scenario key on
-// a fit the data cannot support (too few positions for the order, ...).
-// Measures every run (in parallel), fits and evaluates. The monitor gets a
-// warning per run whose star image is cut by its window, and progress in
-// turntable positions; seconds_* are for the monitor only, never written.
+// The micro-step experiment in the experiment form (core/experiment.h): one
+// task per run, labelled by its name (measure_run: simulated or from disk);
+// reduce() analyses every run (Eq. 6-8), fits the models on the reference and
+// calibration runs and evaluates every model on every run along its axis.
+// Progress: the monitor's "positions" stage, ticked from run().
+class MicrostepExperiment {
+ public:
+  using TaskResult = MeasuredRun;
+  using Results = MicrostepResults;
+  explicit MicrostepExperiment(MicrostepScenario s, Monitor monitor = {});
+  const MicrostepScenario& scenario() const { return s_; }
+  std::vector<std::string> plan() const;
+  MeasuredRun run(std::size_t task) const;
+  // InputError naming the scenario key on a fit the data cannot support
+  // (too few positions for the order, ...).
+  MicrostepResults reduce(std::vector<MeasuredRun> runs) const;
+  std::uint64_t positions_to_simulate() const;  // the progress total
+
+ private:
+  MicrostepScenario s_;
+  Monitor monitor_;
+  std::shared_ptr<std::atomic<std::uint64_t>> done_ = std::make_shared<std::atomic<std::uint64_t>>(0);
+};
+
+// Warns about runs whose star image is cut by their window, then runs the
+// experiment: every run in parallel, fit, evaluate. The monitor gets the
+// warnings and progress in turntable positions; seconds_* are for the monitor
+// only, never written.
 MicrostepResults compute_microstep(const MicrostepScenario& s, const Monitor& monitor = {});
 
 // Display name of a method ("polynomial (seed, order 7)", ...).

@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "starsim/core/monitor.h"
+#include "starsim/io/truth.h"
+#include "starsim/render/scene.h"
 #include "starsim/scene/scenario.h"
 
 namespace starsim::render {
@@ -19,6 +21,29 @@ struct RenderOptions {
   std::vector<std::string> formats;      // empty: the scenario's [output] formats
   bool force = false;                    // replace a non-empty folder that is not a starsim run
   Monitor monitor;                       // warnings (stars not fully rendered) and progress per frame
+};
+
+// The render job in the experiment form (core/experiment.h): one task per
+// frame, labelled "frame_NNNN"; run(f) is the noisy DN frame f (pure: the
+// counter-based RNG is keyed by frame); reduce() gives the truth rows of every
+// frame. run_render streams each frame to its files as it is committed.
+class RenderExperiment {
+ public:
+  using TaskResult = ImageF;
+  using Results = std::vector<io::TruthRow>;
+  RenderExperiment(const Scene& scene, int frames, std::uint64_t seed);
+  std::vector<std::string> plan() const;
+  ImageF run(std::size_t frame) const;
+  std::vector<io::TruthRow> reduce(std::vector<ImageF> frames) const;
+  const ImageD& expected() const { return expected_; }
+  const detector::FixedPattern& patterns() const { return patterns_; }
+
+ private:
+  const Scene& scene_;
+  int frames_;
+  std::uint64_t seed_;
+  ImageD expected_;                  // expected electrons of the full frame, once
+  detector::FixedPattern patterns_;  // PRNU / DSNU of the seed, once
 };
 
 // Runs the job; returns a short human-readable summary. InputError on bad

@@ -66,6 +66,22 @@ std::string sweep_markdown(const SweepPlan& plan, const SweepResults& r);
 // sweep.toml, base.toml and plots/*.svg + *.png into `out` (not committed).
 void write_sweep_files(const SweepPlan& plan, const SweepResults& r, io::OutputDir& out);
 
+// The sweep in the experiment form (core/experiment.h): one task per point x
+// replicate, labelled by SweepTask::id; run = run_task; reduce = reduce_sweep.
+class SweepExperiment {
+ public:
+  using TaskResult = study::TaskResult;
+  using Results = SweepResults;
+  explicit SweepExperiment(const SweepPlan& plan, Monitor monitor = {}) : plan_(plan), monitor_(std::move(monitor)) {}
+  std::vector<std::string> plan() const;
+  TaskResult run(std::size_t task) const { return run_task(plan_, plan_.tasks[task], monitor_); }
+  SweepResults reduce(std::vector<TaskResult> tasks) const { return reduce_sweep(plan_, tasks); }
+
+ private:
+  const SweepPlan& plan_;
+  Monitor monitor_;
+};
+
 struct SweepOptions {
   bool force = false;   // replace a folder that is not a starsim run; discard checkpoints
   bool resume = false;  // finish an interrupted sweep from its checkpoints

@@ -425,7 +425,7 @@ void case_a(const Physics& p, std::uint64_t seed, int reps) {
       t_alloc_d.add(sw);
       const Stopwatch sw2;
       for (const auto& st : scene.stars())
-        ss::render::add_star(img, *st.psf, st.x_px, st.y_px, st.electrons, det.aperture(), scene.scenario().render);
+        ss::render::add_star(img, *st.psf, st.x_px, st.y_px, st.electrons, det.aperture(), scene.settings());
       t_stars.add(sw2);
     }
     const Stopwatch sw;
@@ -526,7 +526,7 @@ void case_b(const Physics& p, std::uint64_t seed, int reps) {
   const auto& det = scene.detector();
   const auto& star = scene.stars().at(0);
   const auto ap = det.aperture();
-  const auto& settings = scene.scenario().render;
+  const auto& settings = scene.settings();
   const double R = reference::window_radius(p.sigma_px, p.flux_eps);
   const double ref_e = p.electrons(mag);
   const int nframes = kPositions * kFrames;

@@ -14,6 +14,7 @@
 #include "starsim/experiments/microstep_study.h"
 #include "starsim/io/fits.h"
 #include "starsim/io/frames.h"
+#include "starsim/render/scene.h"
 
 using namespace starsim;
 using namespace starsim::experiments;
@@ -315,4 +316,28 @@ TEST_CASE("a micro-step run on a 30000 x 30000 sensor is not refused: it allocat
   // The same sensor is refused by the render driver, which holds the whole frame.
   CHECK_THROWS_WITH(scene::parse_scenario("[camera]\nwidth_px = 30000\nheight_px = 30000\nfov_x_deg = 18.0\n", "r.toml"),
                     Catch::Matchers::Contains("'camera.width_px'") && Catch::Matchers::Contains("GB"));
+}
+
+TEST_CASE("a micro-step frame is the render path's: a scene of the scenario's parts and the stepped star",
+          "[microstep][render]") {
+  const MicrostepScenario s = parse_microstep_scenario(small_scenario("positions = 8\nframes_per_position = 3\n"), "m.toml");
+  const auto traj = trajectory(s, s.runs[0]);
+  const auto frames = render_position(s, s.runs[0], traj, 5);
+  const auto cam = s.base.camera_model();
+  const auto p = cam.project(traj[5].actual_x_deg, traj[5].actual_y_deg);
+  const auto psf = run_psf_model(s, s.runs[0]);
+  const render::Scene scene(render::SceneParts::of(s.base),
+                            {render::point_star(p.x_px, p.y_px, s.microstep.electrons, psf,
+                                                render::window_radius_px(*psf, s.base.render))});
+  const Window win = run_window(s, traj);
+  ImageF out(win);
+  const auto fp = scene.detector().fixed_pattern(s.base.seed, win);
+  // Frame f of position 5 of run 0 is detector frame 5 * 3 + f (microstep_run.h).
+  scene.render_into(out, 5 * 3 + 1, s.base.seed, &fp);
+  REQUIRE(frames.size() == 3);
+  CHECK(out.window() == frames[1].window());
+  bool same = true;
+  for (int y = 0; y < out.height(); ++y)
+    for (int x = 0; x < out.width(); ++x) same = same && out(x, y) == frames[1](x, y);
+  CHECK(same);
 }

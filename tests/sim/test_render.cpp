@@ -160,7 +160,7 @@ TEST_CASE("The banded parallel render equals the detector applied to the full-fr
           "[render]") {
   const render::Scene sc(scene::parse_scenario(kScene, "test.toml"));
   const ImageF banded = sc.render(2, 5);
-  const ImageF direct = sc.detector().expose(sc.expected_electrons(sc.frame()), sc.scenario().exposure_s, 5, 2);
+  const ImageF direct = sc.detector().expose(sc.expected_electrons(sc.frame()), sc.exposure_s(), 5, 2);
   REQUIRE(banded.size() == direct.size());
   CHECK(std::memcmp(banded.data(), direct.data(), banded.size() * sizeof(float)) == 0);
   const auto fp = sc.detector().fixed_pattern(5, sc.frame());

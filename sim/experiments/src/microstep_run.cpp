@@ -218,13 +218,15 @@ analysis::Centroid FrameMeasurer::measure(const ImageF& img) const {
 
 namespace {
 
+// The frames of a run through the one render path (render::Scene): per
+// turntable position a scene of the scenario's parts and one star (the
+// stepped star), its expected electrons on the run window, then the detector.
 struct RunRenderer {
   const MicrostepScenario& s;
   const RunSpec& run;
   const std::vector<TurntablePosition>& traj;
-  optics::Camera cam;
-  detector::Detector det;
-  scene::PsfSpec psf;
+  render::Scene base;  // the scenario's parts, no star yet
+  const detector::Detector& det;
   Window win;
   detector::FixedPattern fp;
 
@@ -232,33 +234,35 @@ struct RunRenderer {
   double radius_px = 0;  // the star's window half-size (render::window_size), once per run
 
   RunRenderer(const MicrostepScenario& sc, const RunSpec& r, const std::vector<TurntablePosition>& t)
-      : s(sc), run(r), traj(t), cam(sc.base.camera_model()), det(sc.base.detector), psf(run_psf(sc, r)),
+      : s(sc), run(r), traj(t), base(render::SceneParts::of(sc.base), {}), det(base.detector()),
         win(run_window(sc, t)), fp(det.fixed_pattern(sc.base.seed, win)) {
-    const FieldPoint f = run_field_point(r);
-    star_psf = scene::build_psf(psf, f.x_deg, f.y_deg);
+    star_psf = run_psf_model(sc, r);
     radius_px = render::window_radius_px(*star_psf, sc.base.render);
   }
+  const optics::Camera& cam() const { return base.camera(); }
 
   // Calls emit(frame, image) for each frame of position i (in order).
   template <class F>
   void frames(int i, F&& emit) const {
     const TurntablePosition& t = traj[std::size_t(i)];
-    const optics::PixelPosition p = cam.project(t.actual_x_deg, t.actual_y_deg);
-    ImageD expected(win, 0.0);
-    render::add_star(expected, *star_psf, p.x_px, p.y_px, s.microstep.electrons, det.aperture(), radius_px);
+    const optics::PixelPosition p = cam().project(t.actual_x_deg, t.actual_y_deg);
+    const render::Scene scene =
+        base.with_stars({render::point_star(p.x_px, p.y_px, s.microstep.electrons, star_psf, radius_px)});
+    const ImageD expected = scene.expected_electrons(win);
+    const detector::Detector& d = scene.detector();
     const int nf = s.microstep.frames_per_position;
     switch (s.microstep.image) {
       case ImageKind::Dn:
         for (int f = 0; f < nf; ++f)
-          emit(f, det.expose(expected, s.base.exposure_s, s.base.seed, frame_index(s, run, i, f), &fp));
+          emit(f, d.expose(expected, s.base.exposure_s, s.base.seed, frame_index(s, run, i, f), &fp));
         break;
       case ImageKind::MeanDn: {
-        const ImageF img = det.noise_free_dn(expected, s.base.exposure_s, s.base.seed, &fp);
+        const ImageF img = d.noise_free_dn(expected, s.base.exposure_s, s.base.seed, &fp);
         for (int f = 0; f < nf; ++f) emit(f, img);
         break;
       }
       case ImageKind::MeanElectrons: {
-        const ImageF img = convert<float>(det.mean_electrons(expected, s.base.exposure_s, s.base.seed, &fp));
+        const ImageF img = convert<float>(d.mean_electrons(expected, s.base.exposure_s, s.base.seed, &fp));
         for (int f = 0; f < nf; ++f) emit(f, img);
         break;
       }
@@ -279,7 +283,7 @@ std::vector<ImageF> render_position(const MicrostepScenario& s, const RunSpec& r
 double run_flux_kept(const MicrostepScenario& s, const RunSpec& run) {
   const std::vector<TurntablePosition> traj = trajectory(s, run);
   const RunRenderer r(s, run, traj);
-  const optics::PixelPosition p = r.cam.project(traj.front().actual_x_deg, traj.front().actual_y_deg);
+  const optics::PixelPosition p = r.cam().project(traj.front().actual_x_deg, traj.front().actual_y_deg);
   return render::flux_fraction_on(*r.star_psf, p.x_px, p.y_px, render::star_window(p.x_px, p.y_px, r.radius_px, r.win));
 }
 
@@ -301,7 +305,7 @@ MeasuredRun simulate_run(const MicrostepScenario& s, const RunSpec& run, const P
     rec.position = int(i);
     rec.angle_x_deg = traj[i].actual_x_deg;
     rec.angle_y_deg = traj[i].actual_y_deg;
-    const auto p = r.cam.project(rec.angle_x_deg, rec.angle_y_deg);
+    const auto p = r.cam().project(rec.angle_x_deg, rec.angle_y_deg);
     rec.true_x = p.x_px;
     rec.true_y = p.y_px;
     summarize(cs, rec, saturated[i]);

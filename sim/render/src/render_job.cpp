@@ -44,7 +44,7 @@ std::vector<std::string> RenderExperiment::plan() const {
 }
 
 ImageF RenderExperiment::run(std::size_t frame) const {
-  return scene_.detector().expose(expected_, scene_.scenario().exposure_s, seed_, std::uint32_t(frame), &patterns_);
+  return scene_.detector().expose(expected_, scene_.exposure_s(), seed_, std::uint32_t(frame), &patterns_);
 }
 
 std::vector<io::TruthRow> RenderExperiment::reduce(std::vector<ImageF> frames) const {

@@ -66,7 +66,34 @@ void add_star(ImageD& img, const optics::Psf& psf, double x, double y, double el
   }
 }
 
-Scene::Scene(const scene::Scenario& s) : s_(s), camera_(s.camera_model()), detector_(s.detector) {
+SceneParts SceneParts::of(const scene::Scenario& s) {
+  return {s.camera_model(), s.detector, s.render, s.exposure_s};
+}
+
+StarInstance point_star(double x_px, double y_px, double electrons, optics::PsfPtr psf, double radius_px) {
+  StarInstance in;
+  in.x_px = x_px;
+  in.y_px = y_px;
+  in.electrons = electrons;
+  in.psf = std::move(psf);
+  in.window_radius_px = radius_px;
+  return in;
+}
+
+Scene::Scene(SceneParts parts, std::vector<StarInstance> stars)
+    : parts_(std::move(parts)), detector_(std::make_shared<const detector::Detector>(parts_.detector)),
+      stars_(std::move(stars)) {}
+
+Scene Scene::with_stars(std::vector<StarInstance> stars) const {
+  Scene out = *this;
+  out.stars_ = std::move(stars);
+  out.warnings_.clear();
+  return out;
+}
+
+Scene::Scene(const scene::Scenario& s)
+    : parts_(SceneParts::of(s)), detector_(std::make_shared<const detector::Detector>(s.detector)) {
+  const optics::Camera& camera_ = parts_.camera;
   stars_.reserve(s.stars.size());
   for (const auto& st : s.stars) {
     StarInstance in;
@@ -91,7 +118,7 @@ Scene::Scene(const scene::Scenario& s) : s_(s), camera_(s.camera_model()), detec
     const WindowSize ws = window_size(*in.psf, s.render);
     in.window_radius_px = ws.radius_px;
     in.window_capped = ws.capped;
-    const Window frame = detector_.frame();
+    const Window frame = detector_->frame();
     in.in_frame = in.x_px >= -0.5 && in.x_px < frame.width - 0.5 && in.y_px >= -0.5 && in.y_px < frame.height - 0.5;
     const Window w = star_window(in.x_px, in.y_px, in.window_radius_px, frame);
     // Memory of the star's window image (add_star's buffer), checked before rendering.
@@ -105,11 +132,11 @@ Scene::Scene(const scene::Scenario& s) : s_(s), camera_(s.camera_model()), detec
 
 void Scene::note_flux(const StarInstance& in, const std::string& where) {
   if (in.electrons <= 0) return;
-  const double kept = in.flux_in_frame_e / in.electrons, slack = 2.0 * s_.render.flux_eps + 1e-12;
+  const double kept = in.flux_in_frame_e / in.electrons, slack = 2.0 * parts_.render.flux_eps + 1e-12;
   if (1.0 - kept <= slack) return;
   std::ostringstream os;
   os << std::setprecision(4) << where << ": star " << in.id << " at pixel (" << in.x_px << ", " << in.y_px << ")";
-  const Window frame = detector_.frame();
+  const Window frame = detector_->frame();
   if (kept == 0) {
     if (!in.in_frame) os << " is outside the " << frame.width << " x " << frame.height << " frame";
     os << ": nothing of it is rendered";
@@ -133,7 +160,7 @@ void Scene::note_flux(const StarInstance& in, const std::string& where) {
 
 ImageD Scene::expected_electrons(const Window& w) const {
   ImageD img(w, 0.0);
-  const auto ap = detector_.aperture();
+  const auto ap = detector_->aperture();
   for (const auto& st : stars_) add_star(img, *st.psf, st.x_px, st.y_px, st.electrons, ap, st.window_radius_px);
   return img;
 }
@@ -147,15 +174,15 @@ ImageF Scene::render(std::uint32_t frame, std::uint64_t seed, const Window& w) c
 void Scene::render_into(ImageF& out, std::uint32_t frame, std::uint64_t seed,
                         const detector::FixedPattern* patterns) const {
   const Window w = out.window();
-  if (s_.detector.full_well.blooming) {  // blooming moves charge along whole columns: no bands
-    out = detector_.expose(expected_electrons(w), s_.exposure_s, seed, frame, patterns);
+  if (parts_.detector.full_well.blooming) {  // blooming moves charge along whole columns: no bands
+    out = detector_->expose(expected_electrons(w), parts_.exposure_s, seed, frame, patterns);
     return;
   }
   // Each pixel's expected electrons are the sum over stars in star order of
   // the PSF integral over that pixel, whatever window it is computed in, and
   // the detector is a per-pixel function: bands give the same bytes.
   constexpr int kBand = 32;
-  const auto ap = detector_.aperture();
+  const auto ap = detector_->aperture();
   const int bands = (w.height + kBand - 1) / kBand;
   tbb::parallel_for(0, bands, [&](int b) {
     const Window bw{w.x0, w.y0 + b * kBand, w.width, std::min(kBand, w.height - b * kBand)};
@@ -165,7 +192,7 @@ void Scene::render_into(ImageF& out, std::uint32_t frame, std::uint64_t seed,
       if (st.y_px + r < bw.y0 - 1 || st.y_px - r > bw.y1() + 1) continue;
       add_star(e, *st.psf, st.x_px, st.y_px, st.electrons, ap, r);
     }
-    const ImageF dn = detector_.expose(e, s_.exposure_s, seed, frame, patterns);
+    const ImageF dn = detector_->expose(e, parts_.exposure_s, seed, frame, patterns);
     for (int y = 0; y < bw.height; ++y)
       std::copy(dn.row(y), dn.row(y) + bw.width, out.row(bw.y0 - w.y0 + y));
   });

@@ -1,9 +1,13 @@
 #pragma once
-// Scene: a scenario resolved into what the renderer needs: star positions in
-// pixels, electrons per exposure, the PSF at each star's field angle, and the
-// detector. Immutable; rendering any window is a pure function of
-// (scene, window, seed, frame).
+// Scene: what the renderer needs, built from parts (camera, detector, render
+// settings, exposure: SceneParts) and a star source (the stars of one
+// exposure, each with its pixel position, electrons and PSF). The one render
+// path of every experiment: `starsim render` builds a scene from a scenario
+// (its fixed [[star]] tables: fixed_stars), the micro-step experiment one per
+// turntable position (a single stepped star: point_star). Immutable; rendering
+// any window is a pure function of (scene, window, seed, frame).
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -54,17 +58,41 @@ Window star_window(double x_px, double y_px, double radius_px, const Window& bou
 // Fraction of the PSF's flux on the pixels of `w` (100% fill factor).
 double flux_fraction_on(const optics::Psf& psf, double x_px, double y_px, const Window& w);
 
+// Everything a scene holds besides its stars.
+struct SceneParts {
+  optics::Camera camera;
+  detector::DetectorParams detector;
+  scene::RenderSettings render;
+  double exposure_s = 0.1;
+  // The parts of a scenario (camera_model(), [detector], [render], scene.exposure_s).
+  static SceneParts of(const scene::Scenario& s);
+};
+
+// A star source of one known star (the micro-step experiment's stepped star):
+// position (px), electrons per exposure (100% fill factor) and its PSF; the
+// window half-size radius_px as window_size() gives it (computed once by the caller).
+StarInstance point_star(double x_px, double y_px, double electrons, optics::PsfPtr psf, double radius_px);
+
 class Scene {
  public:
+  // The scenario's parts and its fixed stars ([[star]]), with a warning per
+  // star that is not fully rendered.
   explicit Scene(const scene::Scenario& scenario);
-  const scene::Scenario& scenario() const { return s_; }
-  const optics::Camera& camera() const { return camera_; }
-  const detector::Detector& detector() const { return detector_; }
+  // A scene from parts and any star source (no warnings are computed).
+  Scene(SceneParts parts, std::vector<StarInstance> stars);
+  // The same parts (and detector, shared) with other stars: one exposure of
+  // a moving source, without rebuilding the detector.
+  Scene with_stars(std::vector<StarInstance> stars) const;
+  const SceneParts& parts() const { return parts_; }
+  double exposure_s() const { return parts_.exposure_s; }
+  const scene::RenderSettings& settings() const { return parts_.render; }
+  const optics::Camera& camera() const { return parts_.camera; }
+  const detector::Detector& detector() const { return *detector_; }
   const std::vector<StarInstance>& stars() const { return stars_; }
   // One line per star that is not fully rendered: outside the frame, cut by
   // the frame edge, or by render.max_radius_px (more than flux_eps lost).
   const std::vector<std::string>& warnings() const { return warnings_; }
-  Window frame() const { return detector_.frame(); }
+  Window frame() const { return detector_->frame(); }
 
   // Expected photo-electrons per pixel (fill factor applied, before PRNU) on `w`.
   ImageD expected_electrons(const Window& w) const;
@@ -80,9 +108,8 @@ class Scene {
   ImageF render(std::uint32_t frame, std::uint64_t seed) const { return render(frame, seed, this->frame()); }
 
  private:
-  scene::Scenario s_;
-  optics::Camera camera_;
-  detector::Detector detector_;
+  SceneParts parts_;
+  std::shared_ptr<const detector::Detector> detector_;
   std::vector<StarInstance> stars_;
   std::vector<std::string> warnings_;
   void note_flux(const StarInstance& star, const std::string& where);

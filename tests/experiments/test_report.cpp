@@ -231,3 +231,26 @@ TEST_CASE("plot ticks are 1 2 5 steps covering the range and the SVG has its lab
   p.series[0].y.pop_back();
   CHECK_THROWS_AS(render_svg(p), std::invalid_argument);
 }
+
+TEST_CASE("findings and helps/hurts verdicts come with the results; the report only prints them", "[report]") {
+  const MicrostepResults r = compute_microstep(default_microstep_scenario());
+  const MethodResult* p = r.result("centre_x", analysis::Axis::X, "polynomial");
+  REQUIRE(p);
+  CHECK(p->verdict_step == verdict(p->metrics.step.std_before, p->metrics.step.std_after));
+  CHECK(p->verdict_step == "helps");
+  CHECK(p->verdict_rms == "-");  // a step-domain model does not correct positions
+  const MethodResult* i = r.result("centre_x", analysis::Axis::X, "integrated");
+  REQUIRE(i);
+  CHECK(i->verdict_rms == "helps");
+  bool locking = false;
+  const std::string md = microstep_markdown(r);
+  for (const auto& f : r.findings) {
+    locking = locking || (f.kind == "locking" && f.run == "centre_x" && f.axis == "x");
+    CHECK(md.find("- " + f.text + "\n") != std::string::npos);
+  }
+  CHECK(locking);
+  CHECK(verdict(1.0, 0.97) == "helps");
+  CHECK(verdict(1.0, 1.01) == "no change");
+  CHECK(verdict(1.0, 1.03) == "hurts");
+  CHECK(verdict(1.0, std::nan("")) == "-");
+}

@@ -49,13 +49,6 @@ std::string beside(double sim, double seed, bool pct = false) {
   return a + " (" + b + ")";
 }
 
-// helps / hurts / no change: after vs before, 2% dead band.
-std::string verdict(double before, double after) {
-  if (!std::isfinite(before) || !std::isfinite(after)) return "-";
-  const double r = after / before;
-  return r < 0.98 ? "helps" : r > 1.02 ? "hurts" : "no change";
-}
-
 std::string arrow(double before, double after) { return fixed(before) + " → " + fixed(after); }
 
 double mean_frac(const std::vector<double>& v) {
@@ -212,13 +205,12 @@ void markdown_methods(std::ostringstream& o, const MicrostepResults& r) {
         o << "| " << (first ? sp.name + " (" + describe(s, run) + (sp.role == RunRole::Calibration ? ", in-sample" : "") + ")" : "")
           << " | " << ax(a) << " | " << method_label(m.method, s.compensation) << " | "
           << (m.method == "none" ? fixed(st.std_before) : arrow(st.std_before, st.std_after)) << " | "
-          << (m.method == "none" ? "-" : verdict(st.std_before, st.std_after)) << " | "
+          << (m.method == "none" ? "-" : m.verdict_step) << " | "
           << (m.method == "none" ? fixed(po.rms_before) : step_model ? "- (step domain)" : arrow(po.rms_before, po.rms_after))
-          << " | " << (m.method == "none" || step_model ? "-" : verdict(po.rms_before, po.rms_after)) << " | "
+          << " | " << (m.method == "none" || step_model ? "-" : m.verdict_rms) << " | "
           << (m.method == "none"   ? fixed(m.err_std_before)
               : step_model         ? "-"
-                                   : arrow(m.err_std_before, m.err_std_after) + " (" +
-                                         verdict(m.err_std_before, m.err_std_after) + ")")
+                                   : arrow(m.err_std_before, m.err_std_after) + " (" + m.verdict_sigma + ")")
           << " |\n";
         first = false;
       }
@@ -256,12 +248,8 @@ void markdown_transfer(std::ostringstream& o, const MicrostepResults& r) {
           o << " n/a |";
           continue;
         }
-        const auto& st = res->metrics.step;
-        const auto& po = res->metrics.position;
-        o << ' ' << verdict(st.std_before, st.std_after) << " / "
-          << (po.available ? verdict(po.rms_before, po.rms_after) + " / " + verdict(res->err_std_before, res->err_std_after)
-                           : std::string("-"))
-          << " |";
+        o << ' ' << res->verdict_step << " / "
+          << (res->metrics.position.available ? res->verdict_rms + " / " + res->verdict_sigma : std::string("-")) << " |";
       }
       o << "\n";
     }
@@ -270,88 +258,8 @@ void markdown_transfer(std::ostringstream& o, const MicrostepResults& r) {
 }
 
 void markdown_findings(std::ostringstream& o, const MicrostepResults& r) {
-  const MicrostepScenario& s = r.scenario;
   o << "## Findings (generated from the numbers above)\n\n";
-  // Seed metric vs true error for the integrated polynomial at the reference.
-  for (const AxisModels* am : {r.models(Axis::X), r.models(Axis::Y)}) {
-    if (!am) continue;
-    // Pixel locking: steps on which the centroid hardly moves.
-    const analysis::AxisSeries* ref = r.find(am->reference)->axis(am->axis);
-    int locked = 0;
-    for (double d : ref->dx) locked += std::abs(d) < 0.2 * std::abs(ref->mean_dx);
-    if (locked > 0)
-      o << "- " << am->reference << " (" << ax(am->axis) << "): " << percent(double(locked) / double(ref->steps()))
-        << " of the steps move the centroid by less than 20% of the mean step: it is locked to a pixel there. "
-        << "While locked the measured coordinate says nothing about where the star is, so no correction "
-        << (am->axis == Axis::X ? "x - e(UX)" : "y - e(UY)")
-        << " of single centroids can remove that part of the error; a cut in std(DX) overstates what "
-           "the correction does to the position.\n";
-    const MethodResult* p = r.result(am->reference, am->axis, "polynomial");
-    const MethodResult* i = r.result(am->reference, am->axis, "integrated");
-    if (p && i && i->metrics.position.available)
-      o << "- " << am->reference << " (" << ax(am->axis) << "): the seed's metric improves by "
-        << percent(p->metrics.step.improvement) << " with the polynomial, the true RMS position error by "
-        << percent(i->metrics.position.improvement) << " with the same polynomial integrated into a position "
-        << "correction (σ " << fixed(i->err_std_before) << " → " << fixed(i->err_std_after) << " px).\n";
-  }
-  // Best method per evaluation run and metric.
-  for (const auto& run : r.runs) {
-    if (run.measured.spec.role != RunRole::Evaluation) continue;
-    for (Axis a : {Axis::X, Axis::Y}) {
-      if (!run.axis(a)) continue;
-      const MethodResult *best_step = nullptr, *best_pos = nullptr;
-      std::vector<std::string> hurt;
-      for (const auto& m : r.results) {
-        if (m.run != run.measured.spec.name || m.axis != a || m.method == "none") continue;
-        if (!best_step || m.metrics.step.std_after < best_step->metrics.step.std_after) best_step = &m;
-        if (m.metrics.position.available &&
-            (!best_pos || m.metrics.position.rms_after < best_pos->metrics.position.rms_after))
-          best_pos = &m;
-        if (verdict(m.metrics.step.std_before, m.metrics.step.std_after) == "hurts" ||
-            (m.metrics.position.available && verdict(m.metrics.position.rms_before, m.metrics.position.rms_after) == "hurts"))
-          hurt.push_back(m.method);
-      }
-      if (!best_step) continue;
-      o << "- " << run.measured.spec.name << " (" << ax(a) << "): best seed metric "
-        << method_label(best_step->method, s.compensation) << " (" << fixed(best_step->metrics.step.std_after) << " px)";
-      if (best_pos)
-        o << ", best RMS error " << method_label(best_pos->method, s.compensation) << " ("
-          << fixed(best_pos->metrics.position.rms_after) << " px, before " << fixed(best_pos->metrics.position.rms_before) << ")";
-      if (!hurt.empty()) {
-        o << "; hurts in at least one metric:";
-        for (const auto& h : hurt) o << " " << h;
-      }
-      o << ".\n";
-    }
-  }
-  // Step-domain formulas are tied to the step they were fitted at (DX ~ step e').
-  for (const auto& run : r.runs) {
-    for (Axis a : {Axis::X, Axis::Y}) {
-      const analysis::AxisSeries* sr = run.axis(a);
-      const AxisModels* am = r.models(a);
-      if (!sr || !am || run.measured.spec.name == am->reference) continue;
-      const analysis::AxisSeries* ref = r.find(am->reference)->axis(a);
-      const double ratio = sr->mean_dx / ref->mean_dx;
-      if (std::abs(ratio - 1) > 0.1)
-        o << "- " << run.measured.spec.name << " (" << ax(a) << "): its step is " << fixed(sr->mean_dx) << " px, "
-          << fixed(ratio, 2) << " x the reference's " << fixed(ref->mean_dx)
-          << " px; a step-domain formula predicts DX at the reference's step (DX ~ step x e'(UX)), so here its "
-          << "prediction is off by about a factor " << fixed(1 / ratio, 2) << " (the seed applies it unchanged).\n";
-    }
-  }
-  // Noise floor from the turntable.
-  const optics::Camera cam = s.base.camera_model();
-  const double tt = std::sqrt(2.0) * s.microstep.turntable_error_arcsec / cam.plate_scale(0, 0).radial_arcsec_per_px;
-  o << "- Floor of std(DX) from the turntable error alone: sqrt(2) x " << fixed(s.microstep.turntable_error_arcsec, 2)
-    << "\" = " << fixed(tt) << " px on axis; no compensation can go below it.\n";
-  const auto& d = s.base.detector.response;
-  if (d.placement == detector::FillPlacement::InsensitiveLeft || d.placement == detector::FillPlacement::InsensitiveRight) {
-    if (const MethodResult* n = r.result(s.compensation.reference_x, Axis::X, "none"))
-      o << "- Mean x error at " << s.compensation.reference_x << ": " << fixed(n->metrics.position.mean_before)
-        << " px. The insensitive strip puts each pixel's response centre " << fixed((1 - d.fill_x) / 2, 3)
-        << " px off its geometric centre, and Eq. 1 uses the geometric centres, so the centroid sits on the "
-           "insensitive side of the light centre (-(1 - fill_x)/2 for a strip on the left).\n";
-  }
+  for (const auto& f : r.findings) o << "- " << f.text << "\n";
   o << "\n";
 }
 
@@ -464,10 +372,9 @@ std::string transfer_csv(const MicrostepResults& r) {
     const auto& st = m.metrics.step;
     const auto& po = m.metrics.position;
     o << m.run << ',' << io::csv_field(describe(r.scenario, *run)) << ',' << ax(m.axis) << ',' << m.method << ','
-      << csv_num(st.std_before) << ',' << csv_num(st.std_after) << ',' << verdict(st.std_before, st.std_after) << ','
-      << csv_num(po.rms_before) << ',' << csv_num(po.rms_after) << ','
-      << (po.available ? verdict(po.rms_before, po.rms_after) : "-") << ',' << csv_num(m.err_std_before) << ','
-      << csv_num(m.err_std_after) << ',' << (po.available ? verdict(m.err_std_before, m.err_std_after) : "-") << '\n';
+      << csv_num(st.std_before) << ',' << csv_num(st.std_after) << ',' << m.verdict_step << ','
+      << csv_num(po.rms_before) << ',' << csv_num(po.rms_after) << ',' << m.verdict_rms << ','
+      << csv_num(m.err_std_before) << ',' << csv_num(m.err_std_after) << ',' << m.verdict_sigma << '\n';
   }
   return o.str();
 }
@@ -523,8 +430,13 @@ json report_json(const MicrostepResults& r, const analysis::Provenance& prov) {
     e["fitted_on"] = fitted_on(r, m.axis, m.method);
     e["position"]["err_std_before_px"] = jnum(m.err_std_before);
     e["position"]["err_std_after_px"] = jnum(m.err_std_after);
+    if (m.method != "none")
+      e["verdict"] = {{"std_dx", m.verdict_step}, {"rms_error", m.verdict_rms}, {"sigma_error", m.verdict_sigma}};
     j["results"].push_back(e);
   }
+  j["findings"] = json::array();
+  for (const auto& f : r.findings)
+    j["findings"].push_back({{"kind", f.kind}, {"run", f.run}, {"axis", f.axis}, {"text", f.text}});
   j["models"] = json::object();
   j["notes"] = json::array();
   for (const AxisModels* am : {r.models(Axis::X), r.models(Axis::Y)}) {
@@ -728,6 +640,10 @@ std::string write_microstep_files(const MicrostepResults& r, io::OutputDir& out)
   io::write_text_atomic(out.path("table1.csv"), table1_csv(r));
   io::write_text_atomic(out.path("metrics.csv"), metrics_csv(r));
   io::write_text_atomic(out.path("transfer.csv"), transfer_csv(r));
+  std::string findings = "kind,run,axis,text\n";
+  for (const auto& f : r.findings)
+    findings += f.kind + "," + f.run + "," + f.axis + "," + io::csv_field(f.text) + "\n";
+  io::write_text_atomic(out.path("findings.csv"), findings);
   io::write_text_atomic(out.path("scenario.toml"), r.scenario.base.text);
   for (const auto& run : r.runs) io::write_text_atomic(out.path("runs/" + run.measured.spec.name + ".csv"), run_csv(run));
   std::map<std::string, analysis::CorrectionSet> sets;

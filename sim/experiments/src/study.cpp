@@ -2,13 +2,16 @@
 #include "starsim/experiments/microstep_study.h"
 
 #include <chrono>
+#include <cmath>
 #include <set>
+#include <sstream>
 
 #include "starsim/analysis/compensation_fourier2d.h"
 #include "starsim/analysis/compensation_integrated.h"
 #include "starsim/analysis/compensation_series.h"
 #include "starsim/core/error.h"
 #include "starsim/core/experiment.h"
+#include "starsim/optics/camera.h"
 #include "text_util.h"
 
 namespace starsim::experiments {
@@ -146,6 +149,113 @@ std::string method_label(const std::string& m, const CompensationSettings& c) {
   return m;
 }
 
+std::string verdict(double before, double after) {
+  if (!std::isfinite(before) || !std::isfinite(after)) return "-";
+  const double r = after / before;
+  return r < 0.98 ? "helps" : r > 1.02 ? "hurts" : "no change";
+}
+
+std::vector<Finding> microstep_findings(const MicrostepResults& r) {
+  using detail::fixed;
+  using detail::percent;
+  const MicrostepScenario& s = r.scenario;
+  std::vector<Finding> out;
+  std::ostringstream o;
+  auto add = [&](const char* kind, const std::string& run, const std::string& axis) {
+    out.push_back({kind, run, axis, o.str()});
+    o.str("");
+  };
+  // Pixel locking at the reference, and the seed's metric against the true error.
+  for (const AxisModels* am : {r.models(Axis::X), r.models(Axis::Y)}) {
+    if (!am) continue;
+    const std::string a = axis_str(am->axis);
+    const analysis::AxisSeries* ref = r.find(am->reference)->axis(am->axis);
+    int locked = 0;
+    for (double d : ref->dx) locked += std::abs(d) < 0.2 * std::abs(ref->mean_dx);
+    if (locked > 0) {
+      o << am->reference << " (" << a << "): " << percent(double(locked) / double(ref->steps()))
+        << " of the steps move the centroid by less than 20% of the mean step: it is locked to a pixel there. "
+        << "While locked the measured coordinate says nothing about where the star is, so no correction "
+        << (am->axis == Axis::X ? "x - e(UX)" : "y - e(UY)")
+        << " of single centroids can remove that part of the error; a cut in std(DX) overstates what "
+           "the correction does to the position.";
+      add("locking", am->reference, a);
+    }
+    const MethodResult* p = r.result(am->reference, am->axis, "polynomial");
+    const MethodResult* i = r.result(am->reference, am->axis, "integrated");
+    if (p && i && i->metrics.position.available) {
+      o << am->reference << " (" << a << "): the seed's metric improves by " << percent(p->metrics.step.improvement)
+        << " with the polynomial, the true RMS position error by " << percent(i->metrics.position.improvement)
+        << " with the same polynomial integrated into a position correction (σ " << fixed(i->err_std_before)
+        << " → " << fixed(i->err_std_after) << " px).";
+      add("metric_vs_truth", am->reference, a);
+    }
+  }
+  // Best method per evaluation run and metric, and the methods that hurt.
+  for (const auto& run : r.runs) {
+    if (run.measured.spec.role != RunRole::Evaluation) continue;
+    for (Axis ax : {Axis::X, Axis::Y}) {
+      if (!run.axis(ax)) continue;
+      const MethodResult *best_step = nullptr, *best_pos = nullptr;
+      std::vector<std::string> hurt;
+      for (const auto& m : r.results) {
+        if (m.run != run.measured.spec.name || m.axis != ax || m.method == "none") continue;
+        if (!best_step || m.metrics.step.std_after < best_step->metrics.step.std_after) best_step = &m;
+        if (m.metrics.position.available &&
+            (!best_pos || m.metrics.position.rms_after < best_pos->metrics.position.rms_after))
+          best_pos = &m;
+        if (m.verdict_step == "hurts" || m.verdict_rms == "hurts") hurt.push_back(m.method);
+      }
+      if (!best_step) continue;
+      o << run.measured.spec.name << " (" << axis_str(ax) << "): best seed metric "
+        << method_label(best_step->method, s.compensation) << " (" << fixed(best_step->metrics.step.std_after) << " px)";
+      if (best_pos)
+        o << ", best RMS error " << method_label(best_pos->method, s.compensation) << " ("
+          << fixed(best_pos->metrics.position.rms_after) << " px, before " << fixed(best_pos->metrics.position.rms_before) << ")";
+      if (!hurt.empty()) {
+        o << "; hurts in at least one metric:";
+        for (const auto& h : hurt) o << " " << h;
+      }
+      o << ".";
+      add("best", run.measured.spec.name, axis_str(ax));
+    }
+  }
+  // Step-domain formulas are tied to the step they were fitted at (DX ~ step e').
+  for (const auto& run : r.runs) {
+    for (Axis ax : {Axis::X, Axis::Y}) {
+      const analysis::AxisSeries* sr = run.axis(ax);
+      const AxisModels* am = r.models(ax);
+      if (!sr || !am || run.measured.spec.name == am->reference) continue;
+      const analysis::AxisSeries* ref = r.find(am->reference)->axis(ax);
+      const double ratio = sr->mean_dx / ref->mean_dx;
+      if (std::abs(ratio - 1) > 0.1) {
+        o << run.measured.spec.name << " (" << axis_str(ax) << "): its step is " << fixed(sr->mean_dx) << " px, "
+          << fixed(ratio, 2) << " x the reference's " << fixed(ref->mean_dx)
+          << " px; a step-domain formula predicts DX at the reference's step (DX ~ step x e'(UX)), so here its "
+          << "prediction is off by about a factor " << fixed(1 / ratio, 2) << " (the seed applies it unchanged).";
+        add("step_mismatch", run.measured.spec.name, axis_str(ax));
+      }
+    }
+  }
+  // Noise floor from the turntable.
+  const optics::Camera cam = s.base.camera_model();
+  const double tt = std::sqrt(2.0) * s.microstep.turntable_error_arcsec / cam.plate_scale(0, 0).radial_arcsec_per_px;
+  o << "Floor of std(DX) from the turntable error alone: sqrt(2) x " << fixed(s.microstep.turntable_error_arcsec, 2)
+    << "\" = " << fixed(tt) << " px on axis; no compensation can go below it.";
+  add("turntable_floor", "", "");
+  const auto& d = s.base.detector.response;
+  if (d.placement == detector::FillPlacement::InsensitiveLeft || d.placement == detector::FillPlacement::InsensitiveRight) {
+    if (const MethodResult* n = r.result(s.compensation.reference_x, Axis::X, "none")) {
+      o << "Mean x error at " << s.compensation.reference_x << ": " << fixed(n->metrics.position.mean_before)
+        << " px. The insensitive strip puts each pixel's response centre " << fixed((1 - d.fill_x) / 2, 3)
+        << " px off its geometric centre, and Eq. 1 uses the geometric centres, so the centroid sits on the "
+           "insensitive side of the light centre (-(1 - fill_x)/2 for a strip on the left).";
+      add("strip_offset", s.compensation.reference_x, "x");
+    }
+  }
+  return out;
+}
+
 const StudyRun* MicrostepResults::find(const std::string& run) const {
   for (const auto& r : runs)
     if (r.measured.spec.name == run) return &r;
@@ -221,10 +331,16 @@ MicrostepResults MicrostepExperiment::reduce(std::vector<MeasuredRun> measured) 
         mr.metrics = analysis::evaluate(*it->second, *series);
         if (it->second->domain() == analysis::Domain::Position)
           mr.err_std_after = err_std(analysis::corrected_positions(*it->second, *series), series->truth);
+        mr.verdict_step = verdict(mr.metrics.step.std_before, mr.metrics.step.std_after);
+        if (mr.metrics.position.available) {
+          mr.verdict_rms = verdict(mr.metrics.position.rms_before, mr.metrics.position.rms_after);
+          mr.verdict_sigma = verdict(mr.err_std_before, mr.err_std_after);
+        }
         out.results.push_back(mr);
       }
     }
   }
+  out.findings = microstep_findings(out);
   return out;
 }
 

@@ -13,6 +13,7 @@
 // | table1.csv                    | Table 1, simulated and seed                          |
 // | metrics.csv                   | every run x axis x method: both metrics              |
 // | transfer.csv                  | evaluation runs: helps / hurts per metric            |
+// | findings.csv                  | the findings (MicrostepResults::findings)            |
 // | runs/RUN.csv                  | per position: angles, truth, mean centroid, std error, UX, dx, DX |
 // | models/AXIS_METHOD.json       | each fitted model (analysis::to_json, with provenance) |
 // | models/correction_METHOD.json | x and y position models as a correction set (compensate) |

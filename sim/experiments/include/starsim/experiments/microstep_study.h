@@ -63,6 +63,16 @@ struct MethodResult {
   // a constant offset a star tracker's focal-plane calibration absorbs), px.
   double err_std_before = std::numeric_limits<double>::quiet_NaN();
   double err_std_after = std::numeric_limits<double>::quiet_NaN();
+  // Verdicts against "none" (verdict()): std(DX); RMS and sigma of the true
+  // error (position-domain methods only, else "-"). Empty for "none".
+  std::string verdict_step, verdict_rms = "-", verdict_sigma = "-";
+};
+
+// A finding of the study, computed from the numbers in reduce() (the report
+// only prints it): kind ("locking", "metric_vs_truth", "best", "step_mismatch",
+// "turntable_floor", "strip_offset"), the run and axis it is about, the sentence.
+struct Finding {
+  std::string kind, run, axis, text;
 };
 
 struct MicrostepResults {
@@ -70,6 +80,7 @@ struct MicrostepResults {
   std::vector<StudyRun> runs;  // in scenario order
   std::optional<AxisModels> x_models, y_models;
   std::vector<MethodResult> results;
+  std::vector<Finding> findings;
   double seconds_measure = 0, seconds_fit = 0;
 
   const StudyRun* find(const std::string& run) const;
@@ -109,6 +120,13 @@ class MicrostepExperiment {
 // warnings and progress in turntable positions; seconds_* are for the monitor
 // only, never written.
 MicrostepResults compute_microstep(const MicrostepScenario& s, const Monitor& monitor = {});
+
+// "helps" when after / before < 0.98, "hurts" when > 1.02, else "no change";
+// "-" when either is not finite (the 2% dead band keeps noise from a verdict).
+std::string verdict(double before, double after);
+
+// The findings of a reduced study (MicrostepResults::findings).
+std::vector<Finding> microstep_findings(const MicrostepResults& r);
 
 // Display name of a method ("polynomial (seed, order 7)", ...).
 std::string method_label(const std::string& method, const CompensationSettings& c);

@@ -11,9 +11,11 @@
 //   bare     the same 1000 experiments, compute_microstep on pre-loaded
 //            scenarios in the same parallel loop, nothing else: the run itself.
 //            Overhead per point = (sweep - bare) / points. Target: <= 2 ms.
-//   process  the reference: the same points as `starsim microstep --set ...`,
-//            one process at a time (what a shell loop does), timed on the
-//            first --reference points (default 20) and scaled to 1000.
+//   process  the reference: the same points as `starsim microstep BASE --set ...`
+//            (BASE: the paper scenario reduced to centre_x, written by the
+//            benchmark), one process at a time with its full report (what a
+//            shell loop does), timed on the first --reference points
+//            (default 20) and scaled to 1000.
 // Usage: bench_sweep [--points N] [--reference K] [--threads T]
 #include <tbb/global_control.h>
 #include <tbb/info.h>
@@ -32,7 +34,9 @@
 #include "starsim/experiments/microstep_study.h"
 #include "starsim/core/limits.h"
 #include "starsim/scene/param_table.h"
+#include "starsim/scene/overrides.h"
 #include "starsim/scene/scenario.h"
+#include "starsim/experiments/microstep_scenario.h"
 #include "starsim/study/sweep.h"
 #include "starsim/study/sweep_run.h"
 
@@ -64,8 +68,21 @@ int main(int argc, char** argv) {
   fs::create_directories(dir);
   const double lo = 10.0, hi = 60.0;  // read noise, e-
   {
+    // The base: the paper scenario with its one run centre_x (the other runs,
+    // the y reference and the Table 1 rows that name them removed), so that
+    // the sweep and the one-process-per-point reference run the same points.
+    toml::table doc = scene::parse_toml(experiments::default_microstep_scenario_text(), "hu2017");
+    toml::array* runs = doc["microstep"]["run"].as_array();
+    toml::array kept;
+    for (auto& r : *runs)
+      if (r.as_table()->get("name")->value<std::string>() == std::string("centre_x")) kept.push_back(*r.as_table());
+    *runs = kept;
+    doc["compensation"].as_table()->erase("reference_y");
+    doc["report"].as_table()->erase("table1_edge");
+    doc["report"].as_table()->erase("table1_diagonal");
+    std::ofstream(dir / "base.toml") << scene::to_toml_text(doc);
     std::ofstream f(dir / "sweep.toml");
-    f << "[sweep]\ntitle = \"bench\"\nbase = \"builtin:hu2017\"\nruns = [\"centre_x\"]\n"
+    f << "[sweep]\ntitle = \"bench\"\nbase = \"base.toml\"\n"
       << "[[sweep.axis]]\nkey = \"detector.read_noise_e\"\nlinspace = [" << lo << ", " << hi << ", " << points << "]\n";
   }
   std::printf("bench_sweep: %d points x 1 run (95 positions x 15 frames of 32 x 32), %d threads\n", points,
@@ -106,7 +123,8 @@ int main(int argc, char** argv) {
   const int k = std::min(reference, points);
   const double t_proc = seconds_of([&] {
     for (int i = 0; i < k; ++i) {
-      const std::string cmd = std::string("'") + STARSIM_CLI + "' microstep -q --force --set 'detector.read_noise_e=" +
+      const std::string cmd = std::string("'") + STARSIM_CLI + "' microstep '" + (dir / "base.toml").string() +
+                              "' -q --force --set 'detector.read_noise_e=" +
                               plan.spec.axes[0].values[std::size_t(i)] + "' --out '" + (dir / "proc").string() +
                               "' > /dev/null 2>&1";
       if (std::system(cmd.c_str()) != 0) std::printf("  reference process %d failed\n", i);
@@ -117,7 +135,7 @@ int main(int argc, char** argv) {
   const double overhead_ms = (t_sweep - t_bare) / points * 1e3;
   std::printf("  sweep    %8.2f s  (plan %.2f s; %.2f ms per point)          target <= 30 s  %s\n", t_sweep, t_plan,
               t_sweep / points * 1e3, t_sweep <= 30 ? "PASS" : "MISS");
-  std::printf("  bare     %8.2f s  (the 1000 experiments alone, same parallel loop)\n", t_bare);
+  std::printf("  bare     %8.2f s  (the %d experiments alone, same parallel loop)\n", t_bare, points);
   std::printf("  overhead %8.3f ms per point beyond the run itself        target <= 2 ms  %s\n", overhead_ms,
               overhead_ms <= 2 ? "PASS" : "MISS");
   std::printf("  process  %8.2f s  for %d points (%.1f ms each; scaled to %d: %.1f s)\n", t_proc, k, t_proc / k * 1e3,

@@ -51,7 +51,7 @@ case "$cmd" in
     cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" -DSTARSIM_SANITIZE=ON \
       -DSTARSIM_BUILD_TESTS=ON -DSTARSIM_BUILD_BENCH=OFF >/dev/null
     cmake --build build-asan -j"$JOBS"
-    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 LSAN_OPTIONS=suppressions="$PWD/tests/lsan.supp" \
       ctest --test-dir build-asan --output-on-failure --no-tests=error -j"$JOBS"
     # libFuzzer on the scenario loader and the CSV/JSON readers, 15 s per target.
     bash scripts/fuzz.sh 15

@@ -2,7 +2,7 @@
 # their runner with checkpoints (sweep_run.h), result tables (table.h) and
 # reporters.
 starsim_add_module(study
-  SOURCES src/table.cpp src/sweep.cpp src/sweep_task.cpp src/sweep_reduce.cpp src/sweep_report.cpp
+  SOURCES src/sweep.cpp src/sweep_task.cpp src/sweep_reduce.cpp src/sweep_report.cpp
           src/sweep_run.cpp
   PUBLIC_DEPS starsim::experiments nlohmann_json::nlohmann_json
   PRIVATE_DEPS TBB::tbb)

@@ -14,6 +14,7 @@
 #include "starsim/experiments/microstep_report.h"
 #include "starsim/experiments/svg_plot.h"
 #include "starsim/io/csv.h"
+#include "starsim/io/table.h"
 
 using namespace starsim;
 using namespace starsim::experiments;
@@ -253,4 +254,27 @@ TEST_CASE("findings and helps/hurts verdicts come with the results; the report o
   CHECK(verdict(1.0, 1.01) == "no change");
   CHECK(verdict(1.0, 1.03) == "hurts");
   CHECK(verdict(1.0, std::nan("")) == "-");
+}
+
+TEST_CASE("the micro-step result tables read back from tables.json and from their CSVs, bit for bit", "[report]") {
+  const auto dir = fresh_dir("tables");
+  const MicrostepResults r = compute_microstep(default_microstep_scenario());
+  write_microstep_report(r, dir.string());
+  const auto j = nlohmann::json::parse(slurp(dir / "tables.json"));
+  for (const char* name : {"table1", "metrics", "transfer", "findings"}) {
+    INFO(name);
+    const io::Table t = io::Table::from_json(j.at(name), "tables.json");
+    const io::Table c = io::Table::from_csv(slurp(dir / (std::string(name) + ".csv")), name, t.columns(), name);
+    CHECK(c == t);
+    CHECK(t.rows() > 0);
+  }
+  const io::Table pos = io::Table::from_json(j.at("positions").at("centre_x"), "tables.json");
+  CHECK(pos.columns()[pos.column("mean_x")].unit == "px");
+  CHECK(pos.real(5, pos.column("mean_x")) == r.find("centre_x")->measured.positions[5].mean_x);
+  const io::Table m = io::Table::from_json(j.at("metrics"), "tables.json");
+  bool verdicts = false;
+  for (std::size_t i = 0; i < m.rows(); ++i)
+    verdicts = verdicts || (m.text(i, m.column("method")) == "polynomial" && m.text(i, m.column("run")) == "centre_x" &&
+                            m.text(i, m.column("verdict_std_dx")) == "helps");
+  CHECK(verdicts);
 }

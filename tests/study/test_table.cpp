@@ -8,10 +8,10 @@
 #include "starsim/core/rng.h"
 #include "starsim/experiments/svg_plot.h"
 #include "starsim/io/svg_raster.h"
-#include "starsim/study/table.h"
+#include "starsim/io/table.h"
 
 using namespace starsim;
-using namespace starsim::study;
+using namespace starsim::io;
 
 namespace {
 

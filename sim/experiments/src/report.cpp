@@ -15,6 +15,7 @@
 #include "starsim/io/csv.h"
 #include "starsim/io/output_dir.h"
 #include "starsim/io/svg_raster.h"
+#include "starsim/io/table.h"
 #include "starsim/optics/camera.h"
 #include "text_util.h"
 
@@ -291,28 +292,36 @@ void markdown_notes(std::ostringstream& o, const MicrostepResults& r) {
 
 // ---- CSV ----------------------------------------------------------------------------
 
-std::string csv_num(double v) { return std::isfinite(v) ? round_trip(v) : ""; }
+// ---- result tables (io/table.h): written as CSV, and all together as tables.json --------
 
-std::string run_csv(const StudyRun& r) {
-  std::ostringstream o;
-  o << "# run " << r.measured.spec.name << " (" << r.measured.source << "); px, 0-based, pixel centre at integer; "
-    << "dx_i = x_{i+1} - x_i, DX = dx - mean(dx), UX = x - floor(x) (Hu 2017 Eq. 6-8)\n";
-  o << "position,angle_x_deg,angle_y_deg,true_x,true_y,mean_x,mean_y,stderr_x,stderr_y,frames_ok,frames_failed,flux,"
-       "ux,uy,dx,DX,dy,DY,err_x,err_y\n";
+using io::Cell;
+using io::Column;
+using io::ColumnType;
+using io::Table;
+
+Column text(const char* name) { return {name, "", ColumnType::Text}; }
+Column real(const char* name, const char* unit) { return {name, unit, ColumnType::Real}; }
+Column integer(const char* name) { return {name, "", ColumnType::Integer}; }
+
+// Per position of a run: px, 0-based, pixel centre at integer; dx_i = x_{i+1} - x_i,
+// DX = dx - mean(dx), UX = x - floor(x) (Hu 2017 Eq. 6-8); NaN (empty) where undefined.
+Table positions_table(const StudyRun& r) {
+  Table t("positions", {integer("position"), real("angle_x_deg", "deg"), real("angle_y_deg", "deg"),
+                        real("true_x", "px"), real("true_y", "px"), real("mean_x", "px"), real("mean_y", "px"),
+                        real("stderr_x", "px"), real("stderr_y", "px"), integer("frames_ok"), integer("frames_failed"),
+                        real("flux", "DN"), real("ux", "px"), real("uy", "px"), real("dx", "px"), real("DX", "px"),
+                        real("dy", "px"), real("DY", "px"), real("err_x", "px"), real("err_y", "px")});
   const auto& P = r.measured.positions;
   for (std::size_t i = 0; i < P.size(); ++i) {
     const auto& p = P[i];
-    o << p.position << ',' << round_trip(p.angle_x_deg) << ',' << round_trip(p.angle_y_deg) << ',' << round_trip(p.true_x)
-      << ',' << round_trip(p.true_y) << ',' << round_trip(p.mean_x) << ',' << round_trip(p.mean_y) << ','
-      << round_trip(p.stderr_x) << ',' << round_trip(p.stderr_y) << ',' << p.frames_ok << ',' << p.frames_failed << ','
-      << round_trip(p.flux) << ',' << round_trip(analysis::subpixel(p.mean_x)) << ','
-      << round_trip(analysis::subpixel(p.mean_y)) << ',';
     const bool step = i + 1 < P.size();
-    o << (r.x && step ? round_trip(r.x->dx[i]) : "") << ',' << (r.x && step ? round_trip(r.x->DX[i]) : "") << ','
-      << (r.y && step ? round_trip(r.y->dx[i]) : "") << ',' << (r.y && step ? round_trip(r.y->DX[i]) : "") << ','
-      << round_trip(p.mean_x - p.true_x) << ',' << round_trip(p.mean_y - p.true_y) << '\n';
+    t.add_row({std::int64_t(p.position), p.angle_x_deg, p.angle_y_deg, p.true_x, p.true_y, p.mean_x, p.mean_y,
+               p.stderr_x, p.stderr_y, std::int64_t(p.frames_ok), std::int64_t(p.frames_failed), p.flux,
+               analysis::subpixel(p.mean_x), analysis::subpixel(p.mean_y), r.x && step ? r.x->dx[i] : kNaN,
+               r.x && step ? r.x->DX[i] : kNaN, r.y && step ? r.y->dx[i] : kNaN, r.y && step ? r.y->DX[i] : kNaN,
+               p.mean_x - p.true_x, p.mean_y - p.true_y});
   }
-  return o.str();
+  return t;
 }
 
 std::string fitted_on(const MicrostepResults& r, Axis a, const std::string& method) {
@@ -324,59 +333,65 @@ std::string fitted_on(const MicrostepResults& r, Axis a, const std::string& meth
   return s;
 }
 
-std::string metrics_csv(const MicrostepResults& r) {
-  std::ostringstream o;
-  o << "# every run x axis x method; std(DX) is the seed's metric (Hu 2017 Eq. 11), errors against the truth (px)\n";
-  o << "run,role,axis,method,domain,fitted_on,std_dx_before_px,std_dx_after_px,improvement,rms_err_before_px,"
-       "rms_err_after_px,rms_improvement,mean_err_before_px,mean_err_after_px,err_std_before_px,err_std_after_px\n";
+// Every run x axis x method; std(DX) is the seed's metric (Hu 2017 Eq. 11), errors against the truth.
+Table metrics_table(const MicrostepResults& r) {
+  Table t("metrics", {text("run"), text("role"), text("axis"), text("method"), text("domain"), text("fitted_on"),
+                      real("std_dx_before_px", "px"), real("std_dx_after_px", "px"), real("improvement", ""),
+                      real("rms_err_before_px", "px"), real("rms_err_after_px", "px"), real("rms_improvement", ""),
+                      real("mean_err_before_px", "px"), real("mean_err_after_px", "px"),
+                      real("err_std_before_px", "px"), real("err_std_after_px", "px"), text("verdict_std_dx"),
+                      text("verdict_rms"), text("verdict_sigma")});
   for (const auto& m : r.results) {
     const StudyRun* run = r.find(m.run);
     const auto& st = m.metrics.step;
     const auto& po = m.metrics.position;
-    o << m.run << ',' << (run->measured.spec.role == RunRole::Calibration ? "calibration" : "evaluation") << ','
-      << ax(m.axis) << ',' << m.method << ',' << m.domain << ',' << io::csv_field(fitted_on(r, m.axis, m.method)) << ','
-      << csv_num(st.std_before) << ',' << csv_num(st.std_after) << ',' << csv_num(st.improvement) << ','
-      << csv_num(po.rms_before) << ',' << csv_num(po.rms_after) << ',' << csv_num(po.improvement) << ','
-      << csv_num(po.mean_before) << ',' << csv_num(po.mean_after) << ',' << csv_num(m.err_std_before) << ','
-      << csv_num(m.err_std_after) << '\n';
+    t.add_row({m.run, std::string(run->measured.spec.role == RunRole::Calibration ? "calibration" : "evaluation"),
+               ax(m.axis), m.method, m.domain, fitted_on(r, m.axis, m.method), st.std_before, st.std_after,
+               st.improvement, po.rms_before, po.rms_after, po.improvement, po.mean_before, po.mean_after,
+               m.err_std_before, m.err_std_after, m.method == "none" ? std::string("-") : m.verdict_step,
+               m.verdict_rms, m.verdict_sigma});
   }
-  return o.str();
+  return t;
 }
 
-std::string table1_csv(const MicrostepResults& r) {
-  std::ostringstream o;
-  o << "# Hu 2017 Table 1: simulated and seed (std of DX, px)\n";
-  o << "row,run,axis,before_sim,before_seed,poly_after_sim,poly_after_seed,poly_improvement_sim,"
-       "poly_improvement_seed,sine_after_sim,sine_after_seed,sine_improvement_sim,sine_improvement_seed\n";
+// Hu 2017 Table 1: simulated and seed (std of DX, px; improvements as fractions).
+Table table1_table(const MicrostepResults& r) {
+  Table t("table1", {text("row"), text("run"), text("axis"), real("before_sim", "px"), real("before_seed", "px"),
+                     real("poly_after_sim", "px"), real("poly_after_seed", "px"), real("poly_improvement_sim", ""),
+                     real("poly_improvement_seed", ""), real("sine_after_sim", "px"), real("sine_after_seed", "px"),
+                     real("sine_improvement_sim", ""), real("sine_improvement_seed", "")});
   for (const auto& row : table1_rows(r)) {
     const SeedRow& sd = kSeed[row.seed];
     const bool seed_here = !(row.seed == 2 && row.axis == Axis::Y);
-    auto sd_or = [&](double v) { return seed_here ? csv_num(v) : std::string(); };
-    o << io::csv_field(row.label) << ',' << row.run << ',' << ax(row.axis) << ','
-      << csv_num(row.none->metrics.step.std_before) << ',' << sd_or(sd.before) << ',' << csv_num(std_after(row.poly))
-      << ',' << sd_or(sd.poly_after) << ',' << csv_num(impr(row.poly)) << ',' << sd_or(sd.poly_improvement) << ','
-      << csv_num(std_after(row.sine)) << ',' << sd_or(sd.sine_after) << ',' << csv_num(impr(row.sine)) << ','
-      << sd_or(sd.sine_improvement) << '\n';
+    auto sd_or = [&](double v) { return seed_here ? v : kNaN; };
+    t.add_row({row.label, row.run, ax(row.axis), row.none->metrics.step.std_before, sd_or(sd.before),
+               std_after(row.poly), sd_or(sd.poly_after), impr(row.poly), sd_or(sd.poly_improvement),
+               std_after(row.sine), sd_or(sd.sine_after), impr(row.sine), sd_or(sd.sine_improvement)});
   }
-  return o.str();
+  return t;
 }
 
-std::string transfer_csv(const MicrostepResults& r) {
-  std::ostringstream o;
-  o << "# the reference runs' formulas applied to the evaluation runs; verdict: after/before < 0.98 helps, > 1.02 hurts\n";
-  o << "run,description,axis,method,std_dx_before_px,std_dx_after_px,seed_metric,rms_err_before_px,rms_err_after_px,"
-       "true_error,err_std_before_px,err_std_after_px,periodic_error\n";
+// The reference runs' formulas applied to the evaluation runs, with the verdicts.
+Table transfer_table(const MicrostepResults& r) {
+  Table t("transfer", {text("run"), text("description"), text("axis"), text("method"), real("std_dx_before_px", "px"),
+                       real("std_dx_after_px", "px"), text("seed_metric"), real("rms_err_before_px", "px"),
+                       real("rms_err_after_px", "px"), text("true_error"), real("err_std_before_px", "px"),
+                       real("err_std_after_px", "px"), text("periodic_error")});
   for (const auto& m : r.results) {
     const StudyRun* run = r.find(m.run);
     if (run->measured.spec.role != RunRole::Evaluation || m.method == "none") continue;
     const auto& st = m.metrics.step;
     const auto& po = m.metrics.position;
-    o << m.run << ',' << io::csv_field(describe(r.scenario, *run)) << ',' << ax(m.axis) << ',' << m.method << ','
-      << csv_num(st.std_before) << ',' << csv_num(st.std_after) << ',' << m.verdict_step << ','
-      << csv_num(po.rms_before) << ',' << csv_num(po.rms_after) << ',' << m.verdict_rms << ','
-      << csv_num(m.err_std_before) << ',' << csv_num(m.err_std_after) << ',' << m.verdict_sigma << '\n';
+    t.add_row({m.run, describe(r.scenario, *run), ax(m.axis), m.method, st.std_before, st.std_after, m.verdict_step,
+               po.rms_before, po.rms_after, m.verdict_rms, m.err_std_before, m.err_std_after, m.verdict_sigma});
   }
-  return o.str();
+  return t;
+}
+
+Table findings_table(const MicrostepResults& r) {
+  Table t("findings", {text("kind"), text("run"), text("axis"), text("text")});
+  for (const auto& f : r.findings) t.add_row({f.kind, f.run, f.axis, f.text});
+  return t;
 }
 
 // ---- JSON -----------------------------------------------------------------------------
@@ -637,15 +652,20 @@ std::string write_microstep_files(const MicrostepResults& r, io::OutputDir& out)
   const analysis::Provenance prov = model_provenance(r.scenario);
   io::write_text_atomic(out.path("report.md"), md);
   io::write_text_atomic(out.path("report.json"), report_json(r, prov).dump(2) + "\n");
-  io::write_text_atomic(out.path("table1.csv"), table1_csv(r));
-  io::write_text_atomic(out.path("metrics.csv"), metrics_csv(r));
-  io::write_text_atomic(out.path("transfer.csv"), transfer_csv(r));
-  std::string findings = "kind,run,axis,text\n";
-  for (const auto& f : r.findings)
-    findings += f.kind + "," + f.run + "," + f.axis + "," + io::csv_field(f.text) + "\n";
-  io::write_text_atomic(out.path("findings.csv"), findings);
+  // The result tables, each as CSV and all of them in tables.json (io::Table round trips).
+  json tables = json::object();
+  for (const Table& t : {table1_table(r), metrics_table(r), transfer_table(r), findings_table(r)}) {
+    io::write_text_atomic(out.path(t.name() + ".csv"), t.to_csv());
+    tables[t.name()] = t.to_json();
+  }
+  tables["positions"] = json::object();
+  for (const auto& run : r.runs) {
+    const Table t = positions_table(run);
+    io::write_text_atomic(out.path("runs/" + run.measured.spec.name + ".csv"), t.to_csv());
+    tables["positions"][run.measured.spec.name] = t.to_json();
+  }
+  io::write_text_atomic(out.path("tables.json"), tables.dump(1) + "\n");
   io::write_text_atomic(out.path("scenario.toml"), r.scenario.base.text);
-  for (const auto& run : r.runs) io::write_text_atomic(out.path("runs/" + run.measured.spec.name + ".csv"), run_csv(run));
   std::map<std::string, analysis::CorrectionSet> sets;
   for (const AxisModels* am : {r.models(Axis::X), r.models(Axis::Y)}) {
     if (!am) continue;

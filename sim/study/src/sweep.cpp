@@ -13,13 +13,14 @@
 #include "starsim/core/error.h"
 #include "starsim/core/rng.h"
 #include "starsim/scene/param_table.h"
-#include "starsim/study/table.h"
+#include "starsim/io/table.h"
 
 namespace starsim::study {
 
 namespace {
 
 using scene::ParamTable;
+using io::round_trip;
 
 constexpr std::size_t kMaxPoints = 100000, kMaxTasks = 1000000;
 const std::vector<std::string> kMetricNames{"std_dx", "rms_error", "sigma_error", "s_curve", "locked_fraction",

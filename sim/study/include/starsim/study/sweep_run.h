@@ -32,9 +32,14 @@
 #include "starsim/experiments/microstep_study.h"
 #include "starsim/io/output_dir.h"
 #include "starsim/study/sweep.h"
-#include "starsim/study/table.h"
+#include "starsim/io/table.h"
 
 namespace starsim::study {
+
+using io::Cell;
+using io::Column;
+using io::ColumnType;
+using io::Table;
 
 // The result of one task: its metric table and notes (fits that failed).
 struct TaskResult {

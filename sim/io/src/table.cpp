@@ -1,12 +1,12 @@
 // Result tables (table.h): JSON and CSV round trips.
-#include "starsim/study/table.h"
+#include "starsim/io/table.h"
 
 #include <charconv>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
-namespace starsim::study {
+namespace starsim::io {
 
 namespace {
 
@@ -270,4 +270,4 @@ bool Table::operator==(const Table& o) const {
   return true;
 }
 
-}  // namespace starsim::study
+}  // namespace starsim::io

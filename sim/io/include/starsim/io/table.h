@@ -1,12 +1,13 @@
 #pragma once
-// Result tables: a named table of typed columns with units, the form every
-// study result takes (sweep points, collected metrics, findings), so that
+// Result tables: a named table of typed columns with units, the form study
+// results take (sweep points, collected metrics, findings), so that
 // reporters and later commands read numbers, never Markdown.
 //
 // Round trips, exact (a value read back is the same double, bit for bit):
 //  - JSON, column-oriented (numpy-friendly):
 //      {"name": N, "columns": [{"name", "unit", "type", "values": [...]}, ...]}
-//    type "text" | "integer" | "real"; a real that is NaN is null.
+//    type "text" | "integer" | "real"; a real that is not finite is null
+//    (read back as NaN).
 //  - CSV: one header line of column names, then rows; reals in the shortest
 //    decimal that reads back exactly, NaN as an empty field; text quoted when
 //    it holds ',', '"' or a line break. Reading CSV needs the schema (column
@@ -18,7 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace starsim::study {
+namespace starsim::io {
 
 enum class ColumnType { Text, Integer, Real };
 
@@ -70,4 +71,4 @@ const char* type_name(ColumnType t);
 // Shortest decimal that reads back as the same double ("nan", "inf" for non-finite).
 std::string round_trip(double v);
 
-}  // namespace starsim::study
+}  // namespace starsim::io

@@ -233,7 +233,7 @@ TEST_CASE("plot ticks are 1 2 5 steps covering the range and the SVG has its lab
   CHECK_THROWS_AS(render_svg(p), std::invalid_argument);
 }
 
-TEST_CASE("findings and helps/hurts verdicts come with the results; the report only prints them", "[report]") {
+TEST_CASE("findings and helps/hurts verdicts come with the results, and the report only prints them", "[report]") {
   const MicrostepResults r = compute_microstep(default_microstep_scenario());
   const MethodResult* p = r.result("centre_x", analysis::Axis::X, "polynomial");
   REQUIRE(p);

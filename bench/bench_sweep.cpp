@@ -32,7 +32,6 @@
 #include <string>
 
 #include "starsim/experiments/microstep_study.h"
-#include "starsim/core/limits.h"
 #include "starsim/scene/param_table.h"
 #include "starsim/scene/overrides.h"
 #include "starsim/scene/scenario.h"
@@ -102,12 +101,9 @@ int main(int argc, char** argv) {
     for (int i = 0; i < points; ++i)
       (void)experiments::parse_microstep_scenario(plan.spec.base_text, "base", ".", {{"detector.read_noise_e", "20.0"}});
   });
-  const double t_mem = seconds_of([&] {
-    for (int i = 0; i < points; ++i) (void)memory_limit_bytes();
-  });
   std::printf("  plan     %.3f ms per point (parallel): one point's TOML parse %.3f ms, + override and effective "
-              "text %.3f ms, whole load %.3f ms (memory limit query %.3f ms)\n",
-              t_plan / points * 1e3, t_parse / points * 1e3, t_doc / points * 1e3, t_load / points * 1e3, t_mem / points * 1e3);
+              "text %.3f ms, whole load %.3f ms\n",
+              t_plan / points * 1e3, t_parse / points * 1e3, t_doc / points * 1e3, t_load / points * 1e3);
   study::SweepOutcome outcome;
   const double t_sweep = seconds_of([&] { outcome = study::run_sweep(plan, (dir / "out").string()); }) + t_plan;
 

@@ -4,6 +4,19 @@ import pty
 import select
 import subprocess
 
+failures = []  # what check() found wrong, in order
+
+
+def check(cond, what):
+    if not cond:
+        failures.append(what)
+        print("FAIL", what)
+
+
+def write(path, text):
+    with open(path, "w") as f:
+        f.write(text)
+
 
 def stderr_on_terminal(args, cwd, timeout=60):
     """Runs `args` with stderr on a pseudo-terminal; returns (exit code, what it printed there)."""

@@ -23,7 +23,7 @@ import subprocess
 import sys
 import time
 
-from cli_common import stderr_on_terminal, tree_diff
+from cli_common import check, failures, stderr_on_terminal, tree_diff, write
 
 CLI = None
 WORK = None
@@ -89,18 +89,6 @@ threshold_dn = 120.0
 order = 5
 """
 
-failures = []
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-        print("FAIL", what)
-
-
-def write(path, text):
-    with open(path, "w") as f:
-        f.write(text)
 
 
 def run(args, cwd, **kw):

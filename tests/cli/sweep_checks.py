@@ -20,10 +20,9 @@ import subprocess
 import sys
 import time
 
-from cli_common import stderr_on_terminal, tree_diff
+from cli_common import check, failures, stderr_on_terminal, tree_diff, write
 
 CLI = SRC = WORK = None
-failures = []
 
 SWEEP = """[sweep]
 title = "check"
@@ -36,17 +35,6 @@ replicates = 2
 key = "detector.fill_x"
 linspace = [0.5, 1.0, {n}]
 """
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-        print("FAIL", what)
-
-
-def write(path, text):
-    with open(path, "w") as f:
-        f.write(text)
 
 
 def run(args, cwd, **kw):

@@ -12,7 +12,6 @@
 #include "starsim/analysis/compensation_series.h"
 #include "starsim/core/error.h"
 #include "starsim/experiments/svg_plot.h"
-#include "starsim/io/csv.h"
 #include "starsim/io/output_dir.h"
 #include "starsim/io/svg_raster.h"
 #include "starsim/io/table.h"
@@ -26,7 +25,6 @@ namespace {
 using analysis::Axis;
 using detail::fixed;
 using detail::percent;
-using detail::round_trip;
 using nlohmann::json;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();

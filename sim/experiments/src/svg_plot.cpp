@@ -37,6 +37,22 @@ std::string tick_label(double v, double step) {
   return b;
 }
 
+// The document's start: size, white background, title centred at x.
+void open_svg(std::ostringstream& o, int w, int h, const std::string& title, double x) {
+  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h << "\" viewBox=\"0 0 " << w
+    << ' ' << h << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
+  o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  o << "<text x=\"" << num(x) << "\" y=\"20\" text-anchor=\"middle\" font-size=\"13\">" << escape(title) << "</text>\n";
+}
+
+// The x label centred at (x, y), the y label rotated at (16, y_mid).
+void axis_labels(std::ostringstream& o, const std::string& x_label, const std::string& y_label, double x, double y,
+                 double y_mid) {
+  o << "<text x=\"" << num(x) << "\" y=\"" << num(y) << "\" text-anchor=\"middle\">" << escape(x_label) << "</text>\n";
+  o << "<text transform=\"translate(16 " << num(y_mid) << ") rotate(-90)\" text-anchor=\"middle\">" << escape(y_label)
+    << "</text>\n";
+}
+
 }  // namespace
 
 std::vector<double> nice_ticks(double lo, double hi, int target) {
@@ -105,11 +121,7 @@ std::string render_svg(const PlotSpec& spec) {
   auto Y = [&](double v) { return T + (y1 - v) / (y1 - y0) * ph; };
 
   std::ostringstream o;
-  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << p.width_px << "\" height=\"" << p.height_px
-    << "\" viewBox=\"0 0 " << p.width_px << ' ' << p.height_px << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
-  o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  o << "<text x=\"" << num(L + pw / 2) << "\" y=\"20\" text-anchor=\"middle\" font-size=\"13\">" << escape(p.title)
-    << "</text>\n";
+  open_svg(o, p.width_px, p.height_px, p.title, L + pw / 2);
   // Grid, ticks and labels.
   std::vector<double> xt = nice_ticks(x0, x1, 5);
   const auto yt = nice_ticks(y0, y1, 6);
@@ -157,10 +169,7 @@ std::string render_svg(const PlotSpec& spec) {
     o << "<text x=\"" << num(L - 8) << "\" y=\"" << num(Y(v) + 4) << "\" text-anchor=\"end\">" << tick_label(v, ys)
       << "</text>\n";
   }
-  o << "<text x=\"" << num(L + pw / 2) << "\" y=\"" << num(H - 10) << "\" text-anchor=\"middle\">" << escape(p.x_label)
-    << "</text>\n";
-  o << "<text transform=\"translate(16 " << num(T + ph / 2) << ") rotate(-90)\" text-anchor=\"middle\">"
-    << escape(p.y_label) << "</text>\n";
+  axis_labels(o, p.x_label, p.y_label, L + pw / 2, H - 10, T + ph / 2);
   // Data, clipped to the plot area.
   o << "<clipPath id=\"area\"><rect x=\"" << num(L) << "\" y=\"" << num(T) << "\" width=\"" << num(pw)
     << "\" height=\"" << num(ph) << "\"/></clipPath>\n<g clip-path=\"url(#area)\">\n";
@@ -254,11 +263,7 @@ std::string render_heatmap_svg(const HeatmapSpec& h) {
   const double L = 86, R = 96, T = 34, B = 52;
   const double pw = W - L - R, ph = H - T - B, cw = pw / double(nx), chh = ph / double(ny);
   std::ostringstream o;
-  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << h.width_px << "\" height=\"" << h.height_px
-    << "\" viewBox=\"0 0 " << h.width_px << ' ' << h.height_px << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
-  o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  o << "<text x=\"" << num(L + pw / 2) << "\" y=\"20\" text-anchor=\"middle\" font-size=\"13\">" << escape(h.title)
-    << "</text>\n";
+  open_svg(o, h.width_px, h.height_px, h.title, L + pw / 2);
   for (std::size_t iy = 0; iy < ny; ++iy)
     for (std::size_t ix = 0; ix < nx; ++ix) {
       const double v = h.z[iy * nx + ix];
@@ -278,10 +283,7 @@ std::string render_heatmap_svg(const HeatmapSpec& h) {
   for (std::size_t iy = 0; iy < ny; ++iy)
     o << "<text x=\"" << num(L - 6) << "\" y=\"" << num(T + ph - chh * (double(iy) + 0.5) + 4)
       << "\" text-anchor=\"end\">" << escape(h.y_ticks[iy]) << "</text>\n";
-  o << "<text x=\"" << num(L + pw / 2) << "\" y=\"" << num(H - 12) << "\" text-anchor=\"middle\">" << escape(h.x_label)
-    << "</text>\n";
-  o << "<text transform=\"translate(16 " << num(T + ph / 2) << ") rotate(-90)\" text-anchor=\"middle\">"
-    << escape(h.y_label) << "</text>\n";
+  axis_labels(o, h.x_label, h.y_label, L + pw / 2, H - 12, T + ph / 2);
   // Colour bar: 32 steps, labelled at its ends and middle.
   const double bx = L + pw + 18, bw = 16;
   for (int k = 0; k < 32; ++k) {

@@ -63,14 +63,6 @@ std::string shown(const std::string& literal) {
   return literal;
 }
 
-// Last segment of a dotted key without selectors ("detector.fill_x" -> "fill_x").
-std::string short_key(const std::string& key) {
-  std::string k = key;
-  const std::size_t dot = k.rfind('.');
-  if (dot != std::string::npos) k = k.substr(dot + 1);
-  return k;
-}
-
 SweepAxis load_axis(const ParamTable& t) {
   SweepAxis a;
   a.where = t.where();
@@ -142,6 +134,11 @@ std::string SweepAxis::display(std::size_t i) const {
   return shown(values[i]);
 }
 
+std::string SweepAxis::name() const {
+  const std::size_t dot = key.rfind('.');
+  return dot == std::string::npos ? key : key.substr(dot + 1);
+}
+
 bool SweepAxis::is_numeric() const {
   for (double v : numeric)
     if (!std::isfinite(v)) return false;
@@ -184,22 +181,18 @@ SweepSpec parse_sweep(const std::string& text, const std::string& file, const st
   // axis sweeps microstep.peak_full_scale), then sweep.set (fixed overrides
   // "KEY=VALUE" as --set takes them), then the command line's, then the axes.
   std::vector<scene::Override> fixed;
-  if (const auto u = t.opt_strings("unset"))
-    for (const auto& k : *u) {
-      try {
-        fixed.push_back(scene::parse_unset(k));
-      } catch (const InputError& e) {
-        t.fail("unset", e.what());
+  auto take = [&](const char* key, scene::Override (*parse)(const std::string&)) {
+    if (const auto list = t.opt_strings(key))
+      for (const auto& item : *list) {
+        try {
+          fixed.push_back(parse(item));
+        } catch (const InputError& e) {
+          t.fail(key, e.what());
+        }
       }
-    }
-  if (const auto f = t.opt_strings("set"))
-    for (const auto& a : *f) {
-      try {
-        fixed.push_back(scene::parse_override(a));
-      } catch (const InputError& e) {
-        t.fail("set", e.what());
-      }
-    }
+  };
+  take("unset", &scene::parse_unset);
+  take("set", &scene::parse_override);
   s.overrides.insert(s.overrides.begin(), fixed.begin(), fixed.end());
   const std::string mode = t.get_choice("mode", "grid", {"grid", "zip"});
   s.mode = mode == "zip" ? SweepMode::Zip : SweepMode::Grid;
@@ -287,7 +280,7 @@ SweepPlan plan_sweep(const SweepSpec& spec) {
       const std::string& v = ax.values[combos[p][a]];
       ov.push_back({ax.key, v});
       pt.key += (a ? ";" : "") + ax.key + "=" + v;
-      pt.label += (a ? ", " : "") + short_key(ax.key) + "=" + ax.display(combos[p][a]);
+      pt.label += (a ? ", " : "") + ax.name() + "=" + ax.display(combos[p][a]);
     }
     try {
       pt.scenario = experiments::parse_microstep_scenario(spec.base_text, spec.base_file, spec.base_dir, ov);

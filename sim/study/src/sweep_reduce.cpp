@@ -51,11 +51,6 @@ std::string pct(double f) {
   return b;
 }
 
-std::string short_key(const std::string& key) {
-  const std::size_t dot = key.rfind('.');
-  return dot == std::string::npos ? key : key.substr(dot + 1);
-}
-
 }  // namespace
 
 SweepResults reduce_sweep(const SweepPlan& plan, const std::vector<TaskResult>& tasks) {
@@ -182,7 +177,7 @@ SweepResults reduce_sweep(const SweepPlan& plan, const std::vector<TaskResult>& 
       if (spec.mode == SweepMode::Grid)
         for (std::size_t a = 1; a < spec.axes.size(); ++a) {
           rest.push_back(pt.value[a]);
-          label += (label.empty() ? "" : ", ") + short_key(spec.axes[a].key) + "=" + spec.axes[a].display(pt.value[a]);
+          label += (label.empty() ? "" : ", ") + spec.axes[a].name() + "=" + spec.axes[a].display(pt.value[a]);
         }
       auto it = where.find(rest);
       if (it == where.end()) {
@@ -193,7 +188,7 @@ SweepResults reduce_sweep(const SweepPlan& plan, const std::vector<TaskResult>& 
     }
   }
   const SweepAxis& ax0 = spec.axes[0];
-  auto at = [&](std::size_t p) { return short_key(ax0.key) + "=" + ax0.display(plan.points[p].value[0]); };
+  auto at = [&](std::size_t p) { return ax0.name() + "=" + ax0.display(plan.points[p].value[0]); };
   std::set<std::tuple<std::string, std::string>> run_axes;
   std::vector<std::tuple<std::string, std::string>> run_axis_order;
   for (const auto& [key, s] : stats) {

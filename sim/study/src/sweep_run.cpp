@@ -2,11 +2,9 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <mutex>
 #include <optional>
 #include <set>
-#include <sstream>
 
 #include "starsim/core/error.h"
 #include "starsim/core/experiment.h"
@@ -30,12 +28,7 @@ std::string fingerprint(const SweepSpec& s) {
   return b;
 }
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string read_file(const fs::path& p) { return read_text_file(p, kMaxJsonBytes, "checkpoint"); }
 
 }  // namespace
 

@@ -57,6 +57,8 @@ struct SweepAxis {
   // Value i as labels, tables and plots show it: numbers to 4 significant
   // digits (1.057, not 1.05737126344), strings without quotes.
   std::string display(std::size_t i) const;
+  // The key's last segment, for labels ("detector.fill_x" -> "fill_x").
+  std::string name() const;
 };
 
 struct SweepSpec {

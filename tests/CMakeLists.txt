@@ -48,6 +48,37 @@ foreach(_t reproducible resume interrupt studies progress)
   set_tests_properties("cli: sweep: ${_t}" PROPERTIES TIMEOUT 1200)
 endforeach()
 
+# `starsim regress`: perturbations flagged, reruns with other seeds pass,
+# --update round trip, JUnit XML, the lab example, requirements. The sanitizer
+# build skips the two cases that rerun the whole Table 1 study several times.
+if(STARSIM_SANITIZE)
+  set(_regress_cases update junit lab require)
+else()
+  set(_regress_cases perturb reruns update junit lab require)
+endif()
+foreach(_t ${_regress_cases})
+  add_test(NAME "cli: regress: ${_t}"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/regress_checks.py $<TARGET_FILE:starsim_cli>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli-work/regress-${_t} ${_t})
+  set_tests_properties("cli: regress: ${_t}" PROPERTIES TIMEOUT 900)
+endforeach()
+
+# The project's regression suite (scenarios/regress/): one test per study,
+# exit 3 and the table of departures on a regression. Release build only: the
+# sanitizer build runs the same code through the checks above.
+if(NOT STARSIM_SANITIZE)
+  file(GLOB _studies CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/regress/*.toml)
+  foreach(_s ${_studies})
+    if(_s MATCHES "\\.baseline\\.toml$")
+      continue()
+    endif()
+    get_filename_component(_n ${_s} NAME_WE)
+    add_test(NAME "regress: ${_n} holds its baseline" COMMAND $<TARGET_FILE:starsim_cli> regress ${_s}
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties("regress: ${_n} holds its baseline" PROPERTIES TIMEOUT 300)
+  endforeach()
+endif()
+
 add_test(NAME "cli: truth.csv loads with astropy's default reader"
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/truth_readers.py $<TARGET_FILE:starsim_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-work/truth)

@@ -1,7 +1,7 @@
 // starsim command line: a thin layer over the drivers in sim/render and
 // sim/experiments.
 //
-// Exit codes: 0 success; 2 bad input or command line (one line
+// Exit codes: 0 success; 3 a regression (starsim regress); 2 bad input or command line (one line
 // "starsim: error: ..." on stderr, nothing written); 1 an output could not
 // be written (disk full, file-size limit, permissions) or an internal error;
 // 128 + N when stopped by signal N (SIGINT 130, SIGTERM 143, SIGHUP 129),
@@ -13,7 +13,10 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <algorithm>
 #include <csignal>
+#include <filesystem>
+#include <functional>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -30,6 +33,7 @@
 #include "starsim/render/render_job.h"
 #include "starsim/scene/overrides.h"
 #include "starsim/scene/scenario.h"
+#include "starsim/study/regress.h"
 #include "starsim/study/sweep.h"
 #include "starsim/study/sweep_run.h"
 
@@ -86,6 +90,7 @@ class Console {
     clear_line();
   }
   bool quiet() const { return quiet_; }
+  bool verbose() const { return verbose_; }
 
  private:
   void clear_line() {
@@ -162,6 +167,75 @@ std::string one_line(std::string s) {
   return s;
 }
 
+// starsim regress: every study and its baseline is loaded (bad input: exit 2,
+// nothing run or written) before any runs; then each runs and compares.
+int run_regress(std::vector<std::string> files, const std::vector<starsim::scene::Override>& overrides, bool update,
+                const std::string& junit, Console& console, const std::function<void(const std::string&)>& out) {
+  namespace fs = std::filesystem;
+  using namespace starsim::study;
+  if (update && !overrides.empty())
+    throw starsim::InputError(
+        "regress --update: --set/--unset would make a baseline the study file does not describe; put the overrides "
+        "in the study's [regress] set");
+  if (files.empty()) {
+    const fs::path dir = "scenarios/regress";
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec))
+      throw starsim::InputError("regress: no study given and ./scenarios/regress not found (give STUDY.toml files, or "
+                                "run from the starsim source folder)");
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string n = e.path().filename().string();
+      if (e.is_regular_file() && n.size() > 5 && n.ends_with(".toml") && !n.ends_with(".baseline.toml"))
+        files.push_back(e.path().string());
+    }
+    std::sort(files.begin(), files.end());
+    if (files.empty()) throw starsim::InputError("regress: scenarios/regress has no study files");
+  }
+  std::vector<RegressSpec> specs;
+  std::vector<SweepPlan> plans;
+  std::vector<std::optional<Baseline>> baselines;
+  for (auto f : files) {
+    if (f.ends_with(".baseline.toml")) {  // the baseline names its study
+      const Baseline b = load_baseline(f);
+      f = (fs::path(f).parent_path() / b.study).lexically_normal().string();
+    }
+    specs.push_back(load_regress(f, overrides));
+    plans.push_back(plan_regress(specs.back()));
+    std::error_code ec;
+    if (update && !fs::exists(specs.back().baseline_file, ec)) baselines.emplace_back();
+    else baselines.push_back(load_baseline(specs.back().baseline_file));
+    if (!update) check_baseline(specs.back(), *baselines.back());
+  }
+  std::vector<RegressReport> reports;
+  bool failed = false;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    const auto& spec = specs[i];
+    const Baseline now = run_study(spec, plans[i], STARSIM_VERSION, console.monitor("regress " + spec.name));
+    console.finish();
+    if (update) {
+      const std::string diff = baselines[i] ? baseline_diff(*baselines[i], now) : "";
+      starsim::io::write_text_atomic(spec.baseline_file, baseline_toml(now));
+      if (!baselines[i]) out("new baseline " + spec.baseline_file + ": " + std::to_string(now.rows.size()) + " numbers\n");
+      else if (diff.empty()) out("unchanged " + spec.baseline_file + "\n");
+      else out("updated " + spec.baseline_file + ": " + diff);
+      continue;
+    }
+    reports.push_back(compare_baseline(spec, *baselines[i], now));
+    failed = failed || !reports.back().passed();
+    std::string text = regress_text(reports.back());
+    if (console.verbose()) text += detectable_text(reports.back());
+    out(text);
+  }
+  if (!junit.empty() && !update) starsim::io::write_text_atomic(junit, junit_xml(reports));
+  if (!update) {
+    std::size_t passed = 0;
+    for (const auto& r : reports) passed += r.passed();
+    out(std::to_string(passed) + " of " + std::to_string(reports.size()) + " studies pass" +
+        (failed ? ": regression (exit 3)\n" : "\n"));
+  }
+  return failed ? 3 : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -216,6 +290,11 @@ int main(int argc, char** argv) {
   micro->add_option("--out", micro_out, "output folder (replaced as a whole by the new run)");
   micro->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
   micro->add_flag("--print-default", print_default, "print the embedded paper scenario and exit");
+  std::string micro_frames;
+  micro->add_option("--frames", micro_frames,
+                    "also write every simulated run's frames (fits, png or exr) as frames_csv input: "
+                    "frames/RUN/angles.csv and the images")
+      ->check(CLI::IsMember({"fits", "png", "exr"}));
   set_option(micro);
   common(micro);
 
@@ -230,6 +309,19 @@ int main(int argc, char** argv) {
                   "replace a non-empty --out folder that is not a starsim run, and discard old checkpoints");
   set_option(sweep);
   common(sweep);
+
+  // regress
+  auto* regress = app.add_subcommand(
+      "regress", "rerun regression studies and compare with their baselines (exit 3 on a regression)");
+  std::vector<std::string> regress_files;
+  std::string junit;
+  bool update = false;
+  regress->add_option("baselines", regress_files,
+                      "regression studies (STUDY.toml or STUDY.baseline.toml; default: scenarios/regress/*.toml)");
+  regress->add_flag("--update", update, "rewrite the baselines from the current code and print every changed number");
+  regress->add_option("--junit", junit, "also write the results as JUnit XML to this file");
+  set_option(regress);
+  common(regress);
 
   // compensate
   auto* comp = app.add_subcommand("compensate", "apply a fitted compensation model to a centroid table");
@@ -251,8 +343,8 @@ int main(int argc, char** argv) {
     std::string msg = one_line(e.what());
     const std::string first = argc > 1 ? argv[1] : "";
     if (!first.empty() && first[0] != '-' && first != "render" && first != "microstep" && first != "sweep" &&
-        first != "compensate")
-      msg = "unknown command '" + first + "' (commands: render, microstep, sweep, compensate)";  // e.g. "starsim rendr"
+        first != "regress" && first != "compensate")
+      msg = "unknown command '" + first + "' (commands: render, microstep, sweep, regress, compensate)";  // e.g. "starsim rendr"
     std::cerr << "starsim: error: " << msg << " (starsim --help)\n";
     return 2;
   }
@@ -299,6 +391,7 @@ int main(int argc, char** argv) {
       starsim::experiments::MicrostepOptions opt;
       opt.force = force;
       opt.monitor = console.monitor("microstep");
+      opt.frames_format = micro_frames;
       const std::string report = starsim::experiments::run_microstep(scn, micro_out, opt);
       console.finish();
       out(report);
@@ -314,6 +407,7 @@ int main(int argc, char** argv) {
       console.finish();
       out(outcome.summary);
     }
+    if (*regress) return run_regress(regress_files, overrides, update, junit, console, out);
     if (*comp) {
       const std::string text = starsim::experiments::run_compensate(model_path, centroids_path, comp_out);
       if (comp_out.empty()) std::cout << text;  // the table itself: printed even with -q

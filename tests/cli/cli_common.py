@@ -2,6 +2,7 @@
 import os
 import pty
 import select
+import shutil
 import subprocess
 
 failures = []  # what check() found wrong, in order
@@ -52,3 +53,13 @@ def tree_diff(a, b):
         return out
     fa, fb = files(a), files(b)
     return sorted(k for k in set(fa) | set(fb) if fa.get(k) != fb.get(k))
+
+
+def run_named(tests, work, names):
+    """Empties `work`, runs the named tests (all when none are named) in order; returns the exit code."""
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    for n in names or list(tests):
+        tests[n]()
+    print(f"{len(failures)} failure(s)")
+    return 1 if failures else 0

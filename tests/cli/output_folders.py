@@ -17,13 +17,12 @@ import os
 import random
 import re
 import resource
-import shutil
 import signal
 import subprocess
 import sys
 import time
 
-from cli_common import check, failures, stderr_on_terminal, tree_diff, write
+from cli_common import check, run_named, stderr_on_terminal, tree_diff, write
 
 CLI = None
 WORK = None
@@ -354,14 +353,8 @@ TESTS = {"kill": test_kill, "lock": test_lock, "signals": test_signals, "reprodu
 def main():
     global CLI, WORK
     CLI, WORK = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
-    names = sys.argv[3:] or list(TESTS)
-    shutil.rmtree(WORK, ignore_errors=True)
-    os.makedirs(WORK)
     os.environ.pop("SOURCE_DATE_EPOCH", None)
-    for n in names:
-        TESTS[n]()
-    print(f"{len(failures)} failure(s)")
-    return 1 if failures else 0
+    return run_named(TESTS, WORK, sys.argv[3:])
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ import subprocess
 import sys
 import time
 
-from cli_common import check, failures, stderr_on_terminal, tree_diff, write
+from cli_common import check, run_named, stderr_on_terminal, tree_diff, write
 
 CLI = SRC = WORK = None
 
@@ -179,13 +179,7 @@ TESTS = {"reproducible": test_reproducible, "resume": test_resume, "interrupt": 
 def main():
     global CLI, SRC, WORK
     CLI, SRC, WORK = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2]), os.path.abspath(sys.argv[3])
-    names = sys.argv[4:] or list(TESTS)
-    shutil.rmtree(WORK, ignore_errors=True)
-    os.makedirs(WORK)
-    for n in names:
-        TESTS[n]()
-    print(f"{len(failures)} failure(s)")
-    return 1 if failures else 0
+    return run_named(TESTS, WORK, sys.argv[4:])
 
 
 if __name__ == "__main__":

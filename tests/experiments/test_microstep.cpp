@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "experiments_test_util.h"
+#include "starsim/analysis/compensation_json.h"
 #include "starsim/analysis/compensation_metrics.h"
 #include "starsim/core/error.h"
 #include "starsim/experiments/microstep_run.h"
@@ -340,4 +341,41 @@ TEST_CASE("a micro-step frame is the render path's: a scene of the scenario's pa
   for (int y = 0; y < out.height(); ++y)
     for (int x = 0; x < out.width(); ++x) same = same && out(x, y) == frames[1](x, y);
   CHECK(same);
+}
+
+TEST_CASE("compensation.model evaluates a saved model exactly as the fit it was saved from, and refits nothing",
+          "[microstep][model]") {
+  const std::string runs =
+      "[[microstep.run]]\nname = \"cal\"\nrole = \"calibration\"\n"
+      "[[microstep.run]]\nname = \"edge\"\ntilt_deg = 8.0\n";
+  const std::string text = small_scenario("positions = 12\nframes_per_position = 3\n", runs);
+  const MicrostepResults fitted = compute_microstep(parse_microstep_scenario(text, "m.toml"));
+  const auto dir = fresh_dir("user_model");
+  std::filesystem::create_directories(dir);
+  // One position-domain model, and a correction set holding it.
+  const auto& integrated = fitted.x_models->models.at("integrated");
+  analysis::save_json_file((dir / "one.json").string(), analysis::to_json(*integrated));
+  analysis::CorrectionSet set;
+  set.x = integrated;
+  analysis::save_json_file((dir / "set.json").string(), analysis::to_json(set));
+  for (const char* file : {"one.json", "set.json"}) {
+    INFO(file);
+    const std::string with = text + "\n[compensation]\nmethods = []\nmodel = \"" + file + "\"\n";
+    const MicrostepScenario s = parse_microstep_scenario(with, (dir / "m.toml").string(), dir.string());
+    CHECK(s.compensation.methods == std::vector<std::string>{"model"});
+    const MicrostepResults r = compute_microstep(s);
+    for (const char* run : {"cal", "edge"}) {
+      const MethodResult* a = fitted.result(run, analysis::Axis::X, "integrated");
+      const MethodResult* b = r.result(run, analysis::Axis::X, "model");
+      REQUIRE(a);
+      REQUIRE(b);
+      CHECK(a->metrics.step.std_after == b->metrics.step.std_after);
+      CHECK(a->metrics.position.rms_after == b->metrics.position.rms_after);
+      CHECK(a->err_std_after == b->err_std_after);
+      CHECK_FALSE(r.result(run, analysis::Axis::X, "polynomial"));
+    }
+  }
+  CHECK_THROWS_WITH(parse_microstep_scenario(text + "\n[compensation]\nmodel = \"missing.json\"\n",
+                                             (dir / "m.toml").string(), dir.string()),
+                    Catch::Contains("'compensation.model'") && Catch::Contains("missing.json"));
 }

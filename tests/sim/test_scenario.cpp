@@ -134,6 +134,7 @@ TEST_CASE("A missing scenario or PSF file is reported with its path", "[scenario
 }
 
 #include <filesystem>
+#include <iterator>
 
 #include "starsim/io/fits.h"
 #include "starsim/render/scene.h"
@@ -179,10 +180,15 @@ TEST_CASE("Every render scenario shipped in scenarios/ loads without error", "[s
   namespace fs = std::filesystem;
   int n = 0;
   for (const auto& e : fs::recursive_directory_iterator(fs::path(STARSIM_SOURCE_DIR) / "scenarios")) {
-    // paper/: micro-step scenarios; sweeps/: sweep files (tests/cli/sweep_checks.py runs them).
-    const std::string p = e.path().string();
-    if (e.path().extension() != ".toml" || p.find("/paper/") != std::string::npos || p.find("/sweeps/") != std::string::npos)
-      continue;
+    // Micro-step scenarios, sweep files, regression studies and baselines are
+    // loaded by their own tests (test_experiments, sweep_checks.py, test_regress).
+    if (e.path().extension() != ".toml") continue;
+    std::ifstream in(e.path());
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    bool other = false;
+    for (const char* section : {"[microstep]", "[sweep]", "[regress]", "[baseline]"})
+      other = other || text.find(std::string("\n") + section) != std::string::npos || text.rfind(section, 0) == 0;
+    if (other) continue;
     INFO(e.path());
     CHECK_NOTHROW(render::Scene(scene::load_scenario(e.path().string())));
     ++n;

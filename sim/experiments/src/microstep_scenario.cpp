@@ -3,6 +3,8 @@
 // document, so root.check_unused() below sees every key of the file.
 #include "starsim/experiments/microstep_scenario.h"
 
+#include "starsim/analysis/compensation_json.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -288,8 +290,32 @@ CompensationSettings load_compensation(const ParamTable& t, const MicrostepScena
         t.fail("methods", "'" + x + "' is not one of polynomial, sine, fourier, integrated, position, fourier2d");
       if (!seen.insert(x).second) t.fail("methods", "'" + x + "' is listed twice");
     }
-    if (m->empty()) t.fail("methods", "list at least one method");
+    if (m->empty() && !t.has("model")) t.fail("methods", "list at least one method (or give a model)");
     c.methods = *m;
+  }
+  if (const auto file = t.opt_string("model")) {
+    if (file->empty()) t.fail("model", "must name a model JSON file");
+    std::filesystem::path p(*file);
+    if (p.is_relative()) p = std::filesystem::path(s.base_dir) / p;
+    c.model_file = p.lexically_normal().string();
+    try {
+      const nlohmann::json j = analysis::load_json_file(c.model_file);
+      if (j.is_object() && j.value("format", "") == "starsim.compensation_model") {
+        const analysis::ModelPtr m = analysis::model_from_json(j).model;
+        (m->axis() == analysis::Axis::X ? c.model_x : c.model_y) = m;
+      } else {
+        const analysis::CorrectionSet set = analysis::correction_set_from_json(j).set;
+        c.model_x = set.x;
+        c.model_y = set.y;
+      }
+    } catch (const ParamError& e) {
+      t.fail("model", c.model_file + ": key '" + e.key() + "': " + e.reason());
+    } catch (const InputError& e) {
+      t.fail("model", e.what());
+    } catch (const nlohmann::json::exception& e) {
+      t.fail("model", c.model_file + ": " + e.what());
+    }
+    c.methods.push_back("model");
   }
   if (c.wants("integrated") && !c.wants("polynomial"))
     t.fail("methods", "\"integrated\" integrates the polynomial step fit: list \"polynomial\" too");

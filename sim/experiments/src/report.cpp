@@ -2,6 +2,7 @@
 // true position errors, the transfer study, plots, CSV/JSON, model files.
 #include "starsim/experiments/microstep_report.h"
 
+#include <filesystem>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -181,8 +182,8 @@ void markdown_table1(std::ostringstream& o, const MicrostepResults& r) {
 void markdown_methods(std::ostringstream& o, const MicrostepResults& r) {
   const MicrostepScenario& s = r.scenario;
   o << "## Both metrics for every method (true position error needs the truth, which the simulator has)\n\n";
-  o << "Models fitted on the reference runs (x: " << (r.x_models ? r.x_models->reference : "-")
-    << ", y: " << (r.y_models ? r.y_models->reference : "-") << "); the 2-D model on the calibration runs. "
+  auto ref = [](const std::optional<AxisModels>& m) { return m && !m->reference.empty() ? m->reference : "-"; };
+  o << "Models fitted on the reference runs (x: " << ref(r.x_models) << ", y: " << ref(r.y_models) << "); the 2-D model on the calibration runs. "
     << "Verdicts: after/before < 0.98 helps, > 1.02 hurts. RMS error includes the mean offset; σ is the error "
        "with its mean removed (the pixel-periodic part).\n\n";
   o << "| run (what differs) | axis | method | std(DX) before → after | seed metric | RMS err before → after | "
@@ -325,6 +326,7 @@ Table positions_table(const StudyRun& r) {
 std::string fitted_on(const MicrostepResults& r, Axis a, const std::string& method) {
   const AxisModels* m = r.models(a);
   if (!m || method == "none") return "";
+  if (method == "model") return std::filesystem::path(r.scenario.compensation.model_file).filename().string();
   if (method != "fourier2d") return m->reference;
   std::string s;
   for (const auto& c : m->calibration_runs) s += (s.empty() ? "" : " ") + c;
@@ -684,6 +686,9 @@ std::string run_microstep(const MicrostepScenario& s, const std::string& out_dir
   io::OutputDir out(out_dir, {options.force, "microstep"});
   const MicrostepResults r = compute_microstep(s, options.monitor);
   write_microstep_files(r, out);
+  if (!options.frames_format.empty())
+    for (const auto& run : s.runs)
+      if (run.frames_csv.empty()) write_run_frames(s, run, out.path("frames/" + run.name), options.frames_format);
   out.commit();
   options.monitor.note("measured in " + fixed(r.seconds_measure, 2) + " s, fitted and evaluated in " +
                          fixed(r.seconds_fit, 3) + " s");

@@ -1,6 +1,7 @@
 // The compensation study (microstep_study.h): measure, fit, evaluate.
 #include "starsim/experiments/microstep_study.h"
 
+#include <filesystem>
 #include <chrono>
 #include <cmath>
 #include <set>
@@ -146,6 +147,7 @@ std::string method_label(const std::string& m, const CompensationSettings& c) {
   if (m == "position") return "position fit (Fourier K=" + std::to_string(c.harmonics) + ")";
   if (m == "fourier2d")
     return "2-D (UX,UY) K=" + std::to_string(c.harmonics_u) + "x" + std::to_string(c.harmonics_v) + " (ours)";
+  if (m == "model") return "model " + std::filesystem::path(c.model_file).filename().string();
   return m;
 }
 
@@ -167,7 +169,7 @@ std::vector<Finding> microstep_findings(const MicrostepResults& r) {
   };
   // Pixel locking at the reference, and the seed's metric against the true error.
   for (const AxisModels* am : {r.models(Axis::X), r.models(Axis::Y)}) {
-    if (!am) continue;
+    if (!am || am->reference.empty()) continue;  // only a user's model on this axis
     const std::string a = axis_str(am->axis);
     const analysis::AxisSeries* ref = r.find(am->reference)->axis(am->axis);
     int locked = 0;
@@ -225,7 +227,7 @@ std::vector<Finding> microstep_findings(const MicrostepResults& r) {
     for (Axis ax : {Axis::X, Axis::Y}) {
       const analysis::AxisSeries* sr = run.axis(ax);
       const AxisModels* am = r.models(ax);
-      if (!sr || !am || run.measured.spec.name == am->reference) continue;
+      if (!sr || !am || am->reference.empty() || run.measured.spec.name == am->reference) continue;
       const analysis::AxisSeries* ref = r.find(am->reference)->axis(ax);
       const double ratio = sr->mean_dx / ref->mean_dx;
       if (std::abs(ratio - 1) > 0.1) {
@@ -307,6 +309,17 @@ MicrostepResults MicrostepExperiment::reduce(std::vector<MeasuredRun> measured) 
   }
   if (!s.compensation.reference_x.empty()) out.x_models = fit_axis(s, out.runs, Axis::X, s.compensation.reference_x);
   if (!s.compensation.reference_y.empty()) out.y_models = fit_axis(s, out.runs, Axis::Y, s.compensation.reference_y);
+  // A user's model (compensation.model): evaluated as method "model", never refitted.
+  for (Axis a : {Axis::X, Axis::Y}) {
+    const analysis::ModelPtr& m = a == Axis::X ? s.compensation.model_x : s.compensation.model_y;
+    if (!m) continue;
+    auto& am = a == Axis::X ? out.x_models : out.y_models;
+    if (!am) {
+      am.emplace();
+      am->axis = a;
+    }
+    am->models["model"] = m;
+  }
 
   for (const auto& r : out.runs) {
     for (Axis axis : {Axis::X, Axis::Y}) {

@@ -100,6 +100,14 @@ const toml::node* ParamTable::lookup(const std::string& key) const {
   return n;
 }
 
+std::optional<double> ParamTable::opt_real(const std::string& key) const {
+  const toml::node* n = lookup(key);
+  if (!n) return std::nullopt;
+  if (auto f = n->as_floating_point()) return f->get();
+  if (auto i = n->as_integer()) return double(i->get());
+  fail(key, std::string("expected a number, got ") + toml_type_name(*n));
+}
+
 bool ParamTable::has(const std::string& key) const {
   ctx_->known[tbl_].insert(key);
   return tbl_->contains(key);
@@ -323,5 +331,20 @@ void ParamTable::check_table(const toml::table& t, const std::string& path) cons
 }
 
 void ParamTable::check_unused() const { check_table(*tbl_, path_); }
+
+void ParamTable::skip(const std::string& key) const {
+  const toml::node* n = lookup(key);
+  if (!n) return;
+  std::vector<const toml::node*> todo{n};
+  while (!todo.empty()) {
+    const toml::node* x = todo.back();
+    todo.pop_back();
+    ctx_->used.insert(x);
+    if (const toml::table* t = x->as_table())
+      for (auto&& [k, v] : *t) todo.push_back(&v);
+    if (const toml::array* a = x->as_array())
+      for (const toml::node& e : *a) todo.push_back(&e);
+  }
+}
 
 }  // namespace starsim::scene

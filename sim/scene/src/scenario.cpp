@@ -385,7 +385,7 @@ StarSpec load_star(const ParamTable& t, std::int64_t id, const Scenario& s, cons
 const std::vector<std::string>& all_sections() {
   static const std::vector<std::string> s{"scene",     "camera", "photometry", "psf",          "detector", "render",
                                           "output",    "star",   "microstep",  "centroid",     "compensation",
-                                          "report"};
+                                          "report",    "sweep",  "regress"};
   return s;
 }
 

@@ -149,7 +149,15 @@ SweepSpec parse_sweep(const std::string& text, const std::string& file, const st
                       const std::vector<scene::Override>& overrides) {
   const toml::table doc = scene::parse_toml(text, file);
   const ParamTable root(doc, file);
-  root.set_driver("starsim sweep", {"sweep"});
+  root.set_driver("starsim sweep", scene::all_sections());
+  root.skip("regress");  // a regression study is a sweep too (regress.h)
+  SweepSpec s = parse_sweep_section(root, text, file, dir, overrides);
+  root.check_unused();
+  return s;
+}
+
+SweepSpec parse_sweep_section(const ParamTable& root, const std::string& text, const std::string& file,
+                              const std::string& dir, const std::vector<scene::Override>& overrides) {
   SweepSpec s;
   s.file = file;
   s.text = text;
@@ -217,7 +225,6 @@ SweepSpec parse_sweep(const std::string& text, const std::string& file, const st
     s.metrics = *m;
   }
   const auto axes = t.tables("axis");
-  if (axes.empty()) t.fail("axis", "add at least one [[sweep.axis]]");
   if (axes.size() > 8) t.fail("axis", "at most 8 axes");
   std::set<std::string> keys;
   for (const auto& a : axes) {
@@ -230,14 +237,13 @@ SweepSpec parse_sweep(const std::string& text, const std::string& file, const st
         axes[i].fail("key", "zip axes must have equal lengths: '" + s.axes[i].key + "' has " +
                                 std::to_string(s.axes[i].values.size()) + " values, '" + s.axes[0].key + "' has " +
                                 std::to_string(s.axes[0].values.size()));
-  std::size_t n = s.mode == SweepMode::Zip ? s.axes[0].values.size() : 1;
+  std::size_t n = s.mode == SweepMode::Zip && !s.axes.empty() ? s.axes[0].values.size() : 1;
   if (s.mode == SweepMode::Grid)
     for (const auto& a : s.axes) {
       n *= a.values.size();
       if (n > kMaxPoints) t.fail("axis", "the grid has more than 100000 points");
     }
   if (n * std::size_t(s.replicates) > kMaxTasks) t.fail("replicates", "points x replicates must be at most 1000000");
-  root.check_unused();
   return s;
 }
 
@@ -252,7 +258,7 @@ SweepPlan plan_sweep(const SweepSpec& spec) {
   plan.spec = spec;
   // Value indices of every point.
   std::vector<std::vector<std::size_t>> combos;
-  if (spec.mode == SweepMode::Zip) {
+  if (spec.mode == SweepMode::Zip && !spec.axes.empty()) {
     for (std::size_t i = 0; i < spec.axes[0].values.size(); ++i) combos.push_back(std::vector<std::size_t>(spec.axes.size(), i));
   } else {
     combos.push_back({});
@@ -282,6 +288,7 @@ SweepPlan plan_sweep(const SweepSpec& spec) {
       pt.key += (a ? ";" : "") + ax.key + "=" + v;
       pt.label += (a ? ", " : "") + ax.name() + "=" + ax.display(combos[p][a]);
     }
+    if (spec.axes.empty()) pt.label = "base";
     try {
       pt.scenario = experiments::parse_microstep_scenario(spec.base_text, spec.base_file, spec.base_dir, ov);
     } catch (const InputError& e) {

@@ -187,6 +187,7 @@ SweepResults reduce_sweep(const SweepPlan& plan, const std::vector<TaskResult>& 
       slices[it->second].second.push_back(pt.index);
     }
   }
+  if (spec.axes.empty()) return out;  // one point: nothing varies, nothing to find along an axis
   const SweepAxis& ax0 = spec.axes[0];
   auto at = [&](std::size_t p) { return ax0.name() + "=" + ax0.display(plan.points[p].value[0]); };
   std::set<std::tuple<std::string, std::string>> run_axes;

@@ -15,7 +15,8 @@ namespace starsim::study {
 
 namespace {
 
-const std::vector<std::string> kMethods{"none", "polynomial", "sine", "fourier", "integrated", "position", "fourier2d"};
+const std::vector<std::string> kMethods{"none",     "polynomial", "sine", "fourier", "integrated",
+                                        "position", "fourier2d",  "model"};
 
 const char* colour(const std::string& m) {
   static const std::map<std::string, const char*> c{{"none", "#000000"},     {"polynomial", "#1f77b4"},

@@ -52,6 +52,9 @@ std::string write_microstep_report(const MicrostepResults& r, const std::string&
 struct MicrostepOptions {
   bool force = false;  // replace a non-empty folder that is not a starsim run
   Monitor monitor;     // warnings, progress per turntable position, timings (note)
+  // Non-empty ("fits", "png", "exr"): also write every simulated run's frames
+  // as frames_csv input, frames/RUN/angles.csv + images (write_run_frames).
+  std::string frames_format;
 };
 // Locks out_dir, runs compute_microstep, writes the files, commits; returns
 // microstep_summary() (what `starsim microstep` prints).

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "starsim/analysis/centroid_factory.h"
+#include "starsim/analysis/compensation.h"
 #include "starsim/scene/overrides.h"
 #include "starsim/scene/scenario.h"
 
@@ -103,6 +104,10 @@ struct CentroidSettings {
 // | reference_x  | first x calibration run | run whose fit is "the centre's formula" (x) |
 // | reference_y  | first y calibration run | same for y                              |
 // | methods      | all             | subset of polynomial, sine, fourier, integrated, position, fourier2d |
+// |              |                 | ([] when `model` is given: only that model)    |
+// | model        | -               | a model or correction set JSON (`starsim microstep` models/, or a |
+// |              |                 | lab's own), relative to the scenario: evaluated on every run of its |
+// |              |                 | axis as method "model", next to the fitted ones, never refitted |
 struct CompensationSettings {
   int order = 7;
   int harmonics = 3;
@@ -111,6 +116,8 @@ struct CompensationSettings {
   std::string form = "measured";
   std::string reference_x, reference_y;  // run names (empty: none on that axis)
   std::vector<std::string> methods{"polynomial", "sine", "fourier", "integrated", "position", "fourier2d"};
+  std::string model_file;               // `model` (absolute path); methods then ends with "model"
+  analysis::ModelPtr model_x, model_y;  // loaded from it, per axis (either may be null)
   bool wants(const std::string& m) const;
 };
 

@@ -26,6 +26,8 @@ class ParamTable {
 
   double get_double(const std::string& key, double def) const;
   std::optional<double> opt_double(const std::string& key) const;
+  // Any number, nan and inf included (data files, not physics parameters).
+  std::optional<double> opt_real(const std::string& key) const;
   long long get_int(const std::string& key, long long def) const;
   std::optional<long long> opt_int(const std::string& key) const;
   // Integer checked against [lo, hi] before any narrowing (TOML integers are
@@ -68,6 +70,9 @@ class ParamTable {
   // top-level table nobody asked for is reported as a section the driver
   // (set_driver) does not read.
   void check_unused() const;
+  // Marks `key` and everything under it as read: a section another command
+  // reads and this one tolerates (starsim sweep on a file with [regress]).
+  void skip(const std::string& key) const;
   // The command reading this document ("starsim microstep") and every section
   // name any command reads, so that check_unused() can tell "not read by this
   // command" from "unknown section".

@@ -29,7 +29,9 @@
 // | logspace   | -           | [start, stop, n]: n values evenly spaced in log (start, stop > 0) |
 // | integer    | false       | round linspace / logspace values to integers                |
 // | label      | the key     | axis label of plots and tables                               |
-// Exactly one of values / linspace / logspace. Seeds: replicate 0 under
+// Exactly one of values / linspace / logspace. Without axes the sweep is one
+// point, the base scenario, `replicates` times: its numbers with standard
+// errors (the usual form of a regression study, regress.h). Seeds: replicate 0 under
 // "common" is the base scene.seed itself, replicate r > 0 derive_seed(seed,
 // "replicate=r"); under "independent" derive_seed(seed, KEY + ";replicate=r")
 // with KEY the point's "key=value;key=value" text. Either way a point's
@@ -40,6 +42,7 @@
 
 #include "starsim/experiments/microstep_scenario.h"
 #include "starsim/scene/overrides.h"
+#include "starsim/scene/param_table.h"
 
 namespace starsim::study {
 
@@ -104,6 +107,10 @@ struct SweepPlan {
 SweepSpec load_sweep(const std::string& path, const std::vector<scene::Override>& overrides = {});
 SweepSpec parse_sweep(const std::string& text, const std::string& file, const std::string& dir,
                       const std::vector<scene::Override>& overrides = {});
+// The [sweep] section of a document whose other sections the caller reads
+// (starsim regress: [regress]); the caller runs root.check_unused().
+SweepSpec parse_sweep_section(const scene::ParamTable& root, const std::string& text, const std::string& file,
+                              const std::string& dir, const std::vector<scene::Override>& overrides = {});
 
 // Every point loaded and validated (InputError "FILE:LINE: axis 'KEY' value V: ..."
 // naming the axis and value), every task seeded. Runs nothing.

@@ -216,6 +216,9 @@ int run_regress(std::vector<std::string> files, const std::vector<starsim::scene
       const std::string diff = baselines[i] ? baseline_diff(*baselines[i], now) : "";
       starsim::io::write_text_atomic(spec.baseline_file, baseline_toml(now));
       if (!baselines[i]) out("new baseline " + spec.baseline_file + ": " + std::to_string(now.rows.size()) + " numbers\n");
+      else if (diff.empty() && baselines[i]->study_hash != now.study_hash)
+        out("updated " + spec.baseline_file + ": the study's hash (" + baselines[i]->study_hash + " -> " +
+            now.study_hash + "); no number changed\n");
       else if (diff.empty()) out("unchanged " + spec.baseline_file + "\n");
       else out("updated " + spec.baseline_file + ": " + diff);
       continue;

@@ -121,7 +121,8 @@ TEST_CASE("the critical value grows with the number of numbers compared (Bonferr
 }
 
 TEST_CASE("sides 'worse' fails only increases, floors bound the tolerance when se is 0", "[regress]") {
-  const Baseline b = baseline({row("rms_error", 0.1, 0.0, 1)});
+  Baseline b = baseline({row("rms_error", 0.1, 0.0, 1)});
+  b.replicates = 1;  // measured frames: no replicates
   RegressSpec s = spec_for(b);
   s.sides = Sides::Worse;
   s.tolerance_abs = 0.001;
@@ -335,4 +336,25 @@ TEST_CASE("every regression study shipped in scenarios/ loads, plans, and has a 
     ++n;
   }
   CHECK(n >= 13);  // table1, 11 sweeps, the lab example
+}
+
+TEST_CASE("a number defined in only some replicates is not tested, one defined in all of them may not vanish",
+          "[regress]") {
+  Baseline b = baseline({row("std_dx", 0.1, 0.01, 5, "fourier2d"), row("std_dx", 0.03, 0.001, 20, "sine")});
+  Baseline now = b;
+  now.rows.clear();
+  const auto r = compare_baseline(spec_for(b), b, now);
+  CHECK(r.rows[0].status == "ok");
+  CHECK(r.intermittent == std::vector<std::string>{"std_dx centre_x x fourier2d"});
+  CHECK(r.rows[1].status == "missing");
+  CHECK_FALSE(r.passed());
+  // Defined in one replicate only: no standard error, not tested.
+  Baseline one = baseline({row("std_dx", 0.1, kNaN, 1, "fourier2d")});
+  Baseline moved = one;
+  moved.rows[0].mean = 0.3;
+  moved.rows[0].n = 3;
+  moved.rows[0].stderr_ = 0.01;
+  const auto q = compare_baseline(spec_for(one), one, moved);
+  CHECK(q.passed());
+  CHECK(q.intermittent.size() == 1);
 }

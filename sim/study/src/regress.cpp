@@ -73,15 +73,16 @@ std::string quoted(const std::string& s) {
 }
 
 std::string hash_of(const SweepSpec& s, std::size_t file_overrides) {
+  constexpr char sep = '\x1f';  // cannot occur in TOML text
   std::string all = s.base_text;
-  all += "\0mode=" + std::to_string(int(s.mode)) + ";replicates=" + std::to_string(s.replicates) +
+  all += sep + std::string("mode=") + std::to_string(int(s.mode)) + ";replicates=" + std::to_string(s.replicates) +
          ";seeds=" + std::to_string(int(s.seeds));
   for (const auto& a : s.axes) {
-    all += '\0' + a.key;
-    for (const auto& v : a.values) all += '\x01' + v;
+    all += sep + a.key;
+    for (const auto& v : a.values) all += '=' + v + sep;
   }
-  for (const auto& r : s.runs) all += "\0run=" + r;
-  for (std::size_t i = 0; i < file_overrides && i < s.overrides.size(); ++i) all += '\0' + s.overrides[i].origin();
+  for (const auto& r : s.runs) all += sep + std::string("run=") + r;
+  for (std::size_t i = 0; i < file_overrides && i < s.overrides.size(); ++i) all += sep + s.overrides[i].origin();
   char b[24];
   std::snprintf(b, sizeof b, "%016llx", (unsigned long long)derive_seed(0xba5e11e5ULL, all));
   return b;
@@ -395,8 +396,25 @@ RegressReport compare_baseline(const RegressSpec& spec, const Baseline& base, co
     const double se_b = std::isfinite(b->stderr_) ? b->stderr_ : 0.0;
     const double floor = std::max(spec.tolerance_abs, spec.tolerance_rel * std::abs(b->mean));
     if (!n) {
-      c.status = "missing";
+      // Undefined now in every replicate. When it was undefined in some of the
+      // baseline's replicates too (a fit the data support only sometimes),
+      // its absence is Monte Carlo, not a regression.
+      c.status = b->n < base.replicates ? "ok" : "missing";
+      if (c.ok()) {
+        c.tested = false;
+        rep.intermittent.push_back(b->metric + " " + b->where());
+      }
       c.now = c.diff = kNaN;
+    } else if (base.replicates >= 2 && (b->n < 2 || n->n < 2)) {
+      // Defined in fewer than 2 replicates on one side: no standard error to
+      // test against (the floors are for studies without replicates).
+      c.status = "ok";
+      c.now = n->mean;
+      c.now_se = n->stderr_;
+      c.now_n = n->n;
+      c.diff = n->mean - b->mean;
+      c.tested = false;
+      rep.intermittent.push_back(b->metric + " " + b->where());
     } else {
       c.now = n->mean;
       c.now_se = n->stderr_;
@@ -538,6 +556,9 @@ std::string regress_text(const RegressReport& r) {
       for (std::size_t i = 0; i < q.failures.size() && i < 10; ++i) o << "    " << q.failures[i] << "\n";
       if (q.failures.size() > 10) o << "    ... " << (q.failures.size() - 10) << " more\n";
     }
+  if (!r.intermittent.empty())
+    o << "  note: " << r.intermittent.size() << " numbers defined in only some replicates (fewer than 2 on one side, "
+      << "or none now) are not tested, e.g. " << r.intermittent.front() << "\n";
   if (!r.new_numbers.empty())
     o << "  note: " << r.new_numbers.size() << " numbers are not in the baseline (not compared), e.g. "
       << r.new_numbers.front() << "\n";
@@ -548,7 +569,7 @@ std::string detectable_text(const RegressReport& r) {
   std::map<std::string, std::vector<std::pair<double, double>>> by;  // metric -> (tolerance, detectable) relative
   std::vector<std::string> order;
   for (const auto& c : r.rows) {
-    if (!std::isfinite(c.base.mean) || c.base.mean == 0) continue;
+    if (!c.tested || !std::isfinite(c.base.mean) || c.base.mean == 0) continue;
     if (!by.count(c.base.metric)) order.push_back(c.base.metric);
     by[c.base.metric].push_back({c.tolerance / std::abs(c.base.mean), c.detectable / std::abs(c.base.mean)});
   }

@@ -130,7 +130,9 @@ struct Comparison {
   std::int64_t now_n = 0;
   double diff = 0, se = 0, nu = 0, critical = 0, tolerance = 0, z = 0;
   double detectable = 0;  // smallest shift found with 80% power by a rerun of the baseline's size
-  std::string status;     // "ok", "outside", "missing" (no such number now), "nan" (defined on one side only)
+  bool tested = true;     // false: too few replicates define it (RegressReport::intermittent)
+  std::string status;     // "ok", "outside", "missing" (no such number now, though defined in every
+                          // replicate of the baseline), "nan" (defined on one side only)
   bool ok() const { return status == "ok"; }
 };
 struct RequirementCheck {
@@ -146,6 +148,11 @@ struct RegressReport {
   std::size_t compared = 0, outside = 0;
   std::vector<Comparison> rows;          // every compared number
   std::vector<std::string> new_numbers;  // in the study now, not in the baseline (not compared)
+  // Numbers of a replicated study defined in only some replicates (a fit the
+  // data support only sometimes): undefined now in every replicate while the
+  // baseline had n < replicates, or n < 2 on one side (no standard error).
+  // Not tested, listed.
+  std::vector<std::string> intermittent;
   std::vector<RequirementCheck> requirements;
   std::vector<std::string> notes;        // version changed, command-line overrides
   bool statistics_ok() const { return outside == 0; }

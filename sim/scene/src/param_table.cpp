@@ -114,13 +114,8 @@ bool ParamTable::has(const std::string& key) const {
 }
 
 std::optional<double> ParamTable::opt_double(const std::string& key) const {
-  const toml::node* n = lookup(key);
-  if (!n) return std::nullopt;
-  double v;
-  if (auto f = n->as_floating_point()) v = f->get();
-  else if (auto i = n->as_integer()) v = double(i->get());
-  else fail(key, std::string("expected a number, got ") + toml_type_name(*n));
-  if (!std::isfinite(v)) fail(key, "must be finite");
+  const auto v = opt_real(key);
+  if (v && !std::isfinite(*v)) fail(key, "must be finite");
   return v;
 }
 

@@ -9,12 +9,12 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "starsim/core/error.h"
 #include "starsim/core/experiment.h"
-#include "starsim/core/limits.h"
 #include "starsim/core/rng.h"
 #include "starsim/scene/param_table.h"
 #include "starsim/scene/scenario.h"
@@ -28,14 +28,14 @@ using scene::ParamTable;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-const std::vector<std::string> kMetrics{"std_dx",  "rms_error", "sigma_error",     "s_curve",
-                                        "scatter", "crb",       "locked_fraction", "scatter_over_crb"};
-
-bool is_metric(const std::string& m) { return std::find(kMetrics.begin(), kMetrics.end(), m) != kMetrics.end(); }
+bool is_metric(const std::string& m) {
+  const auto& all = task_metric_names();
+  return std::find(all.begin(), all.end(), m) != all.end();
+}
 
 std::string metric_list() {
   std::string s;
-  for (const auto& m : kMetrics) s += (s.empty() ? "" : ", ") + m;
+  for (const auto& m : task_metric_names()) s += (s.empty() ? "" : ", ") + m;
   return s;
 }
 
@@ -88,6 +88,9 @@ std::string hash_of(const SweepSpec& s, std::size_t file_overrides) {
   return b;
 }
 
+// A point as baselines and requirements name it: its key, "base" without axes.
+std::string point_name(const SweepPoint& pt) { return pt.key.empty() ? "base" : pt.key; }
+
 Requirement load_requirement(const ParamTable& t) {
   Requirement r;
   r.where = t.where();
@@ -139,18 +142,7 @@ RegressSpec load_regress(const std::string& path, const std::vector<scene::Overr
   std::optional<int> replicates;
   std::optional<std::string> study;
   if (rt) {
-    auto take = [&](const char* key, scene::Override (*parse)(const std::string&)) {
-      if (const auto list = rt->opt_strings(key))
-        for (const auto& item : *list) {
-          try {
-            file_ov.push_back(parse(item));
-          } catch (const InputError& e) {
-            rt->fail(key, e.what());
-          }
-        }
-    };
-    take("unset", &scene::parse_unset);
-    take("set", &scene::parse_override);
+    file_ov = read_override_lists(*rt);
     if (rt->has("replicates")) replicates = int(rt->get_int_in("replicates", 2, 1, 1000));
     study = rt->opt_string("study");
     if (const auto c = rt->opt_strings("compare")) {
@@ -216,8 +208,7 @@ Baseline baseline_from_results(const RegressSpec& spec, const SweepPlan& plan, c
                     X = results.column("mean"), S = results.column("stderr"), N = results.column("n");
   for (std::size_t i = 0; i < results.rows(); ++i) {
     BaselineRow r;
-    const auto& key = plan.points[std::size_t(results.integer(i, P))].key;
-    r.point = key.empty() ? "base" : key;
+    r.point = point_name(plan.points[std::size_t(results.integer(i, P))]);
     r.run = results.text(i, R);
     r.axis = results.text(i, A);
     r.method = results.text(i, M);
@@ -240,11 +231,11 @@ SweepPlan plan_regress(const RegressSpec& spec) {
     };
     bool point = req.point == "*", run = req.run == "*";
     for (const auto& pt : plan.points) {
-      point = point || req.point == (pt.key.empty() ? "base" : pt.key);
+      point = point || req.point == point_name(pt);
       for (const auto& r : pt.scenario.runs) run = run || r.name == req.run;
     }
     if (!point) bad("point", "the study has no point '" + req.point + "' (points are keys like " +
-                                 (plan.points[0].key.empty() ? std::string("\"base\"") : "'" + plan.points[0].key + "'") + ")");
+                                 "'" + point_name(plan.points[0]) + "'" + ")");
     if (!run) bad("run", "the study runs no run named '" + req.run + "'");
     if (req.method != "*" && req.method != "none") {
       const auto& ms = plan.points[0].scenario.compensation.methods;
@@ -405,20 +396,19 @@ RegressReport compare_baseline(const RegressSpec& spec, const Baseline& base, co
         rep.intermittent.push_back(b->metric + " " + b->where());
       }
       c.now = c.diff = kNaN;
-    } else if (base.replicates >= 2 && (b->n < 2 || n->n < 2)) {
-      // Defined in fewer than 2 replicates on one side: no standard error to
-      // test against (the floors are for studies without replicates).
-      c.status = "ok";
-      c.now = n->mean;
-      c.now_se = n->stderr_;
-      c.now_n = n->n;
-      c.diff = n->mean - b->mean;
-      c.tested = false;
-      rep.intermittent.push_back(b->metric + " " + b->where());
     } else {
       c.now = n->mean;
       c.now_se = n->stderr_;
       c.now_n = n->n;
+    }
+    if (n && base.replicates >= 2 && (b->n < 2 || n->n < 2)) {
+      // Defined in fewer than 2 replicates on one side: no standard error to
+      // test against (the floors are for studies without replicates).
+      c.status = "ok";
+      c.diff = n->mean - b->mean;
+      c.tested = false;
+      rep.intermittent.push_back(b->metric + " " + b->where());
+    } else if (n) {
       const double se_n = std::isfinite(n->stderr_) ? n->stderr_ : 0.0;
       c.se = std::sqrt(se_b * se_b + se_n * se_n);
       const double vb = b->n > 1 ? std::pow(se_b, 4) / double(b->n - 1) : 0.0;

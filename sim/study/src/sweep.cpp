@@ -145,6 +145,23 @@ bool SweepAxis::is_numeric() const {
   return true;
 }
 
+std::vector<scene::Override> read_override_lists(const ParamTable& t) {
+  std::vector<scene::Override> out;
+  auto take = [&](const char* key, scene::Override (*parse)(const std::string&)) {
+    if (const auto list = t.opt_strings(key))
+      for (const auto& item : *list) {
+        try {
+          out.push_back(parse(item));
+        } catch (const InputError& e) {
+          t.fail(key, e.what());
+        }
+      }
+  };
+  take("unset", &scene::parse_unset);
+  take("set", &scene::parse_override);
+  return out;
+}
+
 SweepSpec parse_sweep(const std::string& text, const std::string& file, const std::string& dir,
                       const std::vector<scene::Override>& overrides) {
   const toml::table doc = scene::parse_toml(text, file);
@@ -188,19 +205,7 @@ SweepSpec parse_sweep_section(const ParamTable& root, const std::string& text, c
   // sweep.unset (keys of the base removed, e.g. microstep.electrons when an
   // axis sweeps microstep.peak_full_scale), then sweep.set (fixed overrides
   // "KEY=VALUE" as --set takes them), then the command line's, then the axes.
-  std::vector<scene::Override> fixed;
-  auto take = [&](const char* key, scene::Override (*parse)(const std::string&)) {
-    if (const auto list = t.opt_strings(key))
-      for (const auto& item : *list) {
-        try {
-          fixed.push_back(parse(item));
-        } catch (const InputError& e) {
-          t.fail(key, e.what());
-        }
-      }
-  };
-  take("unset", &scene::parse_unset);
-  take("set", &scene::parse_override);
+  const std::vector<scene::Override> fixed = read_override_lists(t);
   s.overrides.insert(s.overrides.begin(), fixed.begin(), fixed.end());
   const std::string mode = t.get_choice("mode", "grid", {"grid", "zip"});
   s.mode = mode == "zip" ? SweepMode::Zip : SweepMode::Grid;

@@ -66,6 +66,16 @@ double crb(const experiments::MicrostepScenario& s, const experiments::MeasuredR
 
 }  // namespace
 
+const std::vector<std::string>& task_metric_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    const auto cols = task_columns();
+    for (std::size_t c = 3; c < cols.size(); ++c) n.push_back(cols[c].name);  // after run, axis, method
+    return n;
+  }();
+  return names;
+}
+
 nlohmann::json to_json(const TaskResult& r) { return {{"metrics", r.metrics.to_json()}, {"notes", r.notes}}; }
 
 TaskResult task_from_json(const nlohmann::json& j, const std::string& what) {

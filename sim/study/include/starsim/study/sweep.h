@@ -107,6 +107,10 @@ struct SweepPlan {
 SweepSpec load_sweep(const std::string& path, const std::vector<scene::Override>& overrides = {});
 SweepSpec parse_sweep(const std::string& text, const std::string& file, const std::string& dir,
                       const std::vector<scene::Override>& overrides = {});
+// The table's `unset` then `set` lists ("KEY" / "KEY=VALUE", as --unset /
+// --set take them), in that order; InputError at the list's line.
+std::vector<scene::Override> read_override_lists(const scene::ParamTable& t);
+
 // The [sweep] section of a document whose other sections the caller reads
 // (starsim regress: [regress]); the caller runs root.check_unused().
 SweepSpec parse_sweep_section(const scene::ParamTable& root, const std::string& text, const std::string& file,

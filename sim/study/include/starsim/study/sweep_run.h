@@ -46,6 +46,8 @@ struct TaskResult {
   Table metrics;
   std::vector<std::string> notes;
 };
+// The metric columns of a task's table, in order (std_dx, rms_error, ...).
+const std::vector<std::string>& task_metric_names();
 nlohmann::json to_json(const TaskResult& r);
 TaskResult task_from_json(const nlohmann::json& j, const std::string& what);
 

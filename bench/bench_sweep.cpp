@@ -39,6 +39,8 @@
 #include "starsim/study/sweep.h"
 #include "starsim/study/sweep_run.h"
 
+#include "bench_sweep_files.h"
+
 namespace fs = std::filesystem;
 using namespace starsim;
 
@@ -66,24 +68,7 @@ int main(int argc, char** argv) {
   const fs::path dir = fs::temp_directory_path() / ("starsim-bench-sweep-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const double lo = 10.0, hi = 60.0;  // read noise, e-
-  {
-    // The base: the paper scenario with its one run centre_x (the other runs,
-    // the y reference and the Table 1 rows that name them removed), so that
-    // the sweep and the one-process-per-point reference run the same points.
-    toml::table doc = scene::parse_toml(experiments::default_microstep_scenario_text(), "hu2017");
-    toml::array* runs = doc["microstep"]["run"].as_array();
-    toml::array kept;
-    for (auto& r : *runs)
-      if (r.as_table()->get("name")->value<std::string>() == std::string("centre_x")) kept.push_back(*r.as_table());
-    *runs = kept;
-    doc["compensation"].as_table()->erase("reference_y");
-    doc["report"].as_table()->erase("table1_edge");
-    doc["report"].as_table()->erase("table1_diagonal");
-    std::ofstream(dir / "base.toml") << scene::to_toml_text(doc);
-    std::ofstream f(dir / "sweep.toml");
-    f << "[sweep]\ntitle = \"bench\"\nbase = \"base.toml\"\n"
-      << "[[sweep.axis]]\nkey = \"detector.read_noise_e\"\nlinspace = [" << lo << ", " << hi << ", " << points << "]\n";
-  }
+  bench::write_bench_sweep(dir, points, lo, hi);
   std::printf("bench_sweep: %d points x 1 run (95 positions x 15 frames of 32 x 32), %d threads\n", points,
               threads > 0 ? threads : tbb::info::default_concurrency());
 

@@ -28,6 +28,8 @@ install_missing() {
   fi
 }
 
+sudo_run() { if [[ $(id -u) == 0 ]]; then "$@"; else sudo "$@"; fi; }
+
 JOBS=${JOBS:-$(nproc)}
 build() {  # build DIR [cmake args...]
   local dir=$1; shift
@@ -44,6 +46,10 @@ case "$cmd" in
     ./build/sim/cli/starsim microstep --out out/microstep
     ;;
   test)
+    # The job-array test runs a private single-node Slurm: its packages, kept from starting services.
+    for p in munge slurmctld slurmd slurm-client; do
+      dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || { sudo_run bash scripts/slurm-local.sh install; break; }
+    done
     # Tests and benchmarks on explicitly: `main` caches them OFF in the same build folder.
     build build -DSTARSIM_BUILD_TESTS=ON -DSTARSIM_BUILD_BENCH=ON
     ctest --test-dir build --output-on-failure --no-tests=error -j"$JOBS"

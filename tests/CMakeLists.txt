@@ -63,6 +63,35 @@ foreach(_t ${_regress_cases})
   set_tests_properties("cli: regress: ${_t}" PROPERTIES TIMEOUT 900)
 endforeach()
 
+# Shards and merge (`--shard K/N`, `starsim merge`) and the `--slurm` scripts,
+# without a cluster. The sanitizer build skips the case that reruns regress studies.
+if(STARSIM_SANITIZE)
+  set(_shard_cases merge_sweep kill_resume refusals slurm_scripts)
+else()
+  set(_shard_cases merge_sweep merge_regress kill_resume refusals slurm_scripts)
+endif()
+foreach(_t ${_shard_cases})
+  add_test(NAME "cli: shards: ${_t}"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/shard_checks.py $<TARGET_FILE:starsim_cli>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli-work/shard-${_t} ${_t})
+  set_tests_properties("cli: shards: ${_t}" PROPERTIES TIMEOUT 900)
+endforeach()
+
+# A sweep as a Slurm job array on a real single-node Slurm (scripts/slurm-local.sh),
+# started and stopped by the test; the cleanup fixture stops it also after a
+# timeout. Fails (one line) when Slurm cannot start. Release build only.
+if(NOT STARSIM_SANITIZE)
+  set(_slurm_work ${CMAKE_CURRENT_BINARY_DIR}/cli-work/slurm)
+  set(_slurm_test "slurm: a sweep as a 4-task job array plus merge equals the local run, also with a task killed and requeued")
+  add_test(NAME "${_slurm_test}"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/slurm_checks.py $<TARGET_FILE:starsim_cli>
+                   ${PROJECT_SOURCE_DIR} ${_slurm_work})
+  set_tests_properties("${_slurm_test}" PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED slurm_cluster)
+  add_test(NAME "slurm: the test cluster is stopped"
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm-local.sh stop ${_slurm_work}-cluster)
+  set_tests_properties("slurm: the test cluster is stopped" PROPERTIES FIXTURES_CLEANUP slurm_cluster)
+endif()
+
 # The project's regression suite (scenarios/regress/): one test per study,
 # exit 3 and the table of departures on a regression. Release build only: the
 # sanitizer build runs the same code through the checks above.

@@ -12,6 +12,7 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <algorithm>
 #include <csignal>
@@ -25,15 +26,16 @@
 #include <string>
 #include <thread>
 
+#include "commands.h"
 #include "starsim/core/error.h"
 #include "starsim/experiments/compensate.h"
 #include "starsim/experiments/microstep_report.h"
 #include "starsim/experiments/microstep_scenario.h"
+#include "starsim/io/frames.h"
 #include "starsim/io/output_dir.h"
 #include "starsim/render/render_job.h"
 #include "starsim/scene/overrides.h"
 #include "starsim/scene/scenario.h"
-#include "starsim/study/regress.h"
 #include "starsim/study/sweep.h"
 #include "starsim/study/sweep_run.h"
 
@@ -42,6 +44,10 @@
 #endif
 
 namespace {
+
+// What an interrupted run leaves, for the signal thread's line (set once,
+// before any work starts).
+std::atomic<const char*> g_interrupted_leaves = "the run's partial output was removed";
 
 // SIGINT/SIGTERM/SIGHUP are blocked in every thread and taken by one thread
 // with sigwait(): it removes the staging folders of the running outputs,
@@ -56,7 +62,7 @@ void start_signal_thread() {
     if (sigwait(&set, &sig) != 0) return;
     starsim::io::abandon_all_outputs();
     const char* name = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "SIGHUP";
-    std::fprintf(stderr, "\nstarsim: interrupted by %s: the run's partial output was removed\n", name);
+    std::fprintf(stderr, "\nstarsim: interrupted by %s: %s\n", name, g_interrupted_leaves.load());
     std::_Exit(128 + sig);
   }).detach();
   // A file-size limit (ulimit -f) must make write() fail with EFBIG, which the
@@ -167,78 +173,6 @@ std::string one_line(std::string s) {
   return s;
 }
 
-// starsim regress: every study and its baseline is loaded (bad input: exit 2,
-// nothing run or written) before any runs; then each runs and compares.
-int run_regress(std::vector<std::string> files, const std::vector<starsim::scene::Override>& overrides, bool update,
-                const std::string& junit, Console& console, const std::function<void(const std::string&)>& out) {
-  namespace fs = std::filesystem;
-  using namespace starsim::study;
-  if (update && !overrides.empty())
-    throw starsim::InputError(
-        "regress --update: --set/--unset would make a baseline the study file does not describe; put the overrides "
-        "in the study's [regress] set");
-  if (files.empty()) {
-    const fs::path dir = "scenarios/regress";
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec))
-      throw starsim::InputError("regress: no study given and ./scenarios/regress not found (give STUDY.toml files, or "
-                                "run from the starsim source folder)");
-    for (const auto& e : fs::directory_iterator(dir)) {
-      const std::string n = e.path().filename().string();
-      if (e.is_regular_file() && n.size() > 5 && n.ends_with(".toml") && !n.ends_with(".baseline.toml"))
-        files.push_back(e.path().string());
-    }
-    std::sort(files.begin(), files.end());
-    if (files.empty()) throw starsim::InputError("regress: scenarios/regress has no study files");
-  }
-  std::vector<RegressSpec> specs;
-  std::vector<SweepPlan> plans;
-  std::vector<std::optional<Baseline>> baselines;
-  for (auto f : files) {
-    if (f.ends_with(".baseline.toml")) {  // the baseline names its study
-      const Baseline b = load_baseline(f);
-      f = (fs::path(f).parent_path() / b.study).lexically_normal().string();
-    }
-    specs.push_back(load_regress(f, overrides));
-    plans.push_back(plan_regress(specs.back()));
-    std::error_code ec;
-    if (update && !fs::exists(specs.back().baseline_file, ec)) baselines.emplace_back();
-    else baselines.push_back(load_baseline(specs.back().baseline_file));
-    if (!update) check_baseline(specs.back(), *baselines.back());
-  }
-  std::vector<RegressReport> reports;
-  bool failed = false;
-  for (std::size_t i = 0; i < specs.size(); ++i) {
-    const auto& spec = specs[i];
-    const Baseline now = run_study(spec, plans[i], STARSIM_VERSION, console.monitor("regress " + spec.name));
-    console.finish();
-    if (update) {
-      const std::string diff = baselines[i] ? baseline_diff(*baselines[i], now) : "";
-      starsim::io::write_text_atomic(spec.baseline_file, baseline_toml(now));
-      if (!baselines[i]) out("new baseline " + spec.baseline_file + ": " + std::to_string(now.rows.size()) + " numbers\n");
-      else if (diff.empty() && baselines[i]->study_hash != now.study_hash)
-        out("updated " + spec.baseline_file + ": the study's hash (" + baselines[i]->study_hash + " -> " +
-            now.study_hash + "); no number changed\n");
-      else if (diff.empty()) out("unchanged " + spec.baseline_file + "\n");
-      else out("updated " + spec.baseline_file + ": " + diff);
-      continue;
-    }
-    reports.push_back(compare_baseline(spec, *baselines[i], now));
-    failed = failed || !reports.back().passed();
-    std::string text = regress_text(reports.back());
-    if (console.verbose()) text += detectable_text(reports.back());
-    out(text);
-  }
-  if (!junit.empty() && !update) starsim::io::write_text_atomic(junit, junit_xml(reports));
-  if (!update) {
-    std::size_t passed = 0;
-    for (const auto& r : reports) passed += r.passed();
-    out(std::to_string(passed) + " of " + std::to_string(reports.size()) + " studies pass" +
-        (failed ? ": regression (exit 3)\n" : "\n"));
-  }
-  return failed ? 3 : 0;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -310,6 +244,22 @@ int main(int argc, char** argv) {
   sweep->add_flag("--resume", resume, "finish an interrupted sweep from its checkpoints");
   sweep->add_flag("--force", force,
                   "replace a non-empty --out folder that is not a starsim run, and discard old checkpoints");
+  starsim::cli::ScaleOut scale;
+  auto scale_options = [&](CLI::App* a) {
+    a->add_option("--shard", scale.shard,
+                  "run only shard K of N (K/N, 1-based) of the tasks, committing each into --out DIR; "
+                  "`starsim merge` then reduces the shards");
+    a->add_option("--slurm", scale.slurm,
+                  "write a Slurm job array (array.sbatch, merge.sbatch, submit.sh) into this folder on shared storage");
+    a->add_option("--shards", scale.shards, "--slurm: array tasks (default: min(tasks, 100), below MaxArraySize)")
+        ->check(CLI::Range(1, 1000000));
+    a->add_option("--throttle", scale.throttle, "--slurm: at most this many array tasks at once (the % of --array)")
+        ->check(CLI::Range(1, 1000000));
+    a->add_option("--sbatch", scale.sbatch,
+                  "--slurm: an sbatch option for both jobs, e.g. --sbatch=--partition=long --sbatch=--time=2:00:00; "
+                  "repeatable");
+  };
+  scale_options(sweep);
   set_option(sweep);
   common(sweep);
 
@@ -323,8 +273,24 @@ int main(int argc, char** argv) {
                       "regression studies (STUDY.toml or STUDY.baseline.toml; default: scenarios/regress/*.toml)");
   regress->add_flag("--update", update, "rewrite the baselines from the current code and print every changed number");
   regress->add_option("--junit", junit, "also write the results as JUnit XML to this file");
+  std::string regress_out;
+  regress->add_option("--out", regress_out, "--shard: the shard's folder");
+  regress->add_flag("--resume", resume, "--shard: finish the shard from its committed tasks");
+  regress->add_flag("--force", force, "--shard, --slurm: discard shard folders of another job");
+  scale_options(regress);
   set_option(regress);
   common(regress);
+
+  // merge
+  auto* merge = app.add_subcommand("merge", "reduce the shards of a sweep or regress job into the local run's result");
+  std::vector<std::string> merge_dirs;
+  std::string merge_out;
+  merge->add_option("shards", merge_dirs, "shard folders, or folders holding them (a --slurm WORK folder)")->required();
+  merge->add_option("--out", merge_out, "a sweep's result folder (replaced as a whole)");
+  merge->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
+  merge->add_option("--junit", junit, "regress shards: also write the results as JUnit XML to this file");
+  merge->add_flag("--update", update, "regress shards: rewrite the baselines and print every changed number");
+  common(merge);
 
   // compensate
   auto* comp = app.add_subcommand("compensate", "apply a fitted compensation model to a centroid table");
@@ -346,8 +312,8 @@ int main(int argc, char** argv) {
     std::string msg = one_line(e.what());
     const std::string first = argc > 1 ? argv[1] : "";
     if (!first.empty() && first[0] != '-' && first != "render" && first != "microstep" && first != "sweep" &&
-        first != "regress" && first != "compensate")
-      msg = "unknown command '" + first + "' (commands: render, microstep, sweep, regress, compensate)";  // e.g. "starsim rendr"
+        first != "regress" && first != "merge" && first != "compensate")
+      msg = "unknown command '" + first + "' (commands: render, microstep, sweep, regress, merge, compensate)";  // e.g. "starsim rendr"
     std::cerr << "starsim: error: " << msg << " (starsim --help)\n";
     return 2;
   }
@@ -360,10 +326,21 @@ int main(int argc, char** argv) {
   if (threads > 0)
     limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                   std::size_t(threads));
+  starsim::cli::Console cli;
+  cli.monitor = [&](const std::string& command) { return console.monitor(command); };
+  cli.finish = [&] { console.finish(); };
+  cli.out = out;
+  cli.verbose = verbose;
+  if (!scale.shard.empty()) g_interrupted_leaves = "the shard's committed tasks are kept (--resume finishes it)";
+  scale.threads = threads;
+  scale.force = force;
+  scale.resume = resume;
   try {
-    std::vector<starsim::scene::Override> overrides;
-    for (const auto& k : unsets) overrides.push_back(starsim::scene::parse_unset(k));
-    for (const auto& a : sets) overrides.push_back(starsim::scene::parse_override(a));
+    starsim::cli::OverrideArgs override_args{unsets, sets};
+    const std::vector<starsim::scene::Override> overrides = override_args.parsed();
+    // Commands that write frames load the image plugin before their memory checks.
+    if ((*render && !print_default) || (*micro && !micro_frames.empty() && micro_frames != "fits"))
+      starsim::io::preload_image_plugin();
     if (*render) {
       if (print_default) {
         std::cout << starsim::scene::default_scenario_text();
@@ -399,8 +376,11 @@ int main(int argc, char** argv) {
       console.finish();
       out(report);
     }
+    if (*sweep && scale.active()) return starsim::cli::sweep_scale_out(sweep_file, override_args, sweep_out, scale, cli);
     if (*sweep) {
       if (sweep_out.empty()) throw starsim::InputError("sweep: --out FOLDER is required");
+      if (scale.shards || scale.throttle || !scale.sbatch.empty())
+        throw starsim::InputError("--shards, --throttle and --sbatch describe a Slurm array: give --slurm WORK too");
       const auto plan = starsim::study::plan_sweep(starsim::study::load_sweep(sweep_file, overrides));
       starsim::study::SweepOptions opt;
       opt.force = force;
@@ -410,7 +390,15 @@ int main(int argc, char** argv) {
       console.finish();
       out(outcome.summary);
     }
-    if (*regress) return run_regress(regress_files, overrides, update, junit, console, out);
+    if (*regress && scale.active())
+      return starsim::cli::regress_scale_out(regress_files, override_args, regress_out, update, junit, scale, cli);
+    if (*regress) {
+      if (!regress_out.empty() || resume || force || scale.shards || scale.throttle || !scale.sbatch.empty())
+        throw starsim::InputError("regress: --out, --resume, --force, --shards, --throttle and --sbatch go with "
+                                  "--shard K/N or --slurm WORK");
+      return starsim::cli::run_regress(regress_files, override_args, update, junit, cli);
+    }
+    if (*merge) return starsim::cli::merge(merge_dirs, merge_out, force, junit, update, cli);
     if (*comp) {
       const std::string text = starsim::experiments::run_compensate(model_path, centroids_path, comp_out);
       if (comp_out.empty()) std::cout << text;  // the table itself: printed even with -q

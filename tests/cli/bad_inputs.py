@@ -123,6 +123,7 @@ def build_case(case, work):
     """Writes the case's files into `work`; returns the command line."""
     files = case.get("files", {})
     for name, text in files.items():
+        os.makedirs(os.path.dirname(os.path.join(work, name)), exist_ok=True)
         if text == "@png":
             with open(os.path.join(work, name), "wb") as f:
                 f.write(png_bytes())

@@ -1,4 +1,6 @@
-// EXR and PNG writers and the generic OpenImageIO reader.
+// The OpenImageIO plugin (oiio_plugin.h): EXR and PNG encoders and the
+// generic OpenImageIO reader. Built as libstarsim_oiio.so, loaded by io on
+// first use.
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
@@ -17,6 +19,7 @@
 #include "starsim/io/frames.h"
 #include "starsim/io/output_dir.h"
 #include "starsim/io/png.h"
+#include "oiio_plugin.h"
 
 namespace fs = std::filesystem;
 namespace OIIO = OIIO_NAMESPACE;
@@ -26,10 +29,11 @@ namespace {
 
 using detail::fail;
 
-// Encodes the interleaved buffer as `format` ("openexr", "png") in memory,
-// then writes the bytes to `target` atomically with checked writes (so a full
-// disk or a file-size limit cannot leave a truncated file behind).
-void write_oiio(const fs::path& target, const char* format, const OIIO::ImageSpec& spec, const void* data) {
+// Encodes the interleaved buffer as `format` ("openexr", "png") in memory
+// (io then writes the bytes atomically with checked writes, so a full disk or
+// a file-size limit cannot leave a truncated file behind).
+std::vector<unsigned char> encode(const fs::path& target, const char* format, const OIIO::ImageSpec& spec,
+                                  const void* data) {
   auto out = OIIO::ImageOutput::create(format);
   if (!out) fail(target, std::string("cannot write: OpenImageIO has no ") + format + " writer: " + OIIO::geterror());
   std::vector<unsigned char> bytes;
@@ -39,7 +43,7 @@ void write_oiio(const fs::path& target, const char* format, const OIIO::ImageSpe
   const bool ok = out->write_image(spec.format, data);
   const std::string err = ok ? std::string() : out->geterror();
   if (!out->close() || !ok) fail(target, "cannot write: " + (ok ? out->geterror() : err));
-  write_bytes_atomic(target, bytes);
+  return bytes;
 }
 
 void add_attributes(OIIO::ImageSpec& spec, const FrameMeta& meta) {
@@ -69,9 +73,8 @@ bool is_float_type(OIIO::TypeDesc t) {
          t.basetype == OIIO::TypeDesc::DOUBLE;
 }
 
-}  // namespace
-
-void write_exr(const fs::path& path, const ImageF& image, const FrameMeta& meta, std::span<const Channel> extra) {
+std::vector<unsigned char> encode_exr(const fs::path& path, const ImageF& image, const FrameMeta& meta,
+                                      std::span<const Channel> extra) {
   std::set<std::string> names{kExrMainChannel};
   for (const auto& c : extra) {
     if (c.name.empty() || !names.insert(c.name).second)
@@ -103,10 +106,10 @@ void write_exr(const fs::path& path, const ImageF& image, const FrameMeta& meta,
     buf[i * nch] = image.data()[i];
     for (int c = 1; c < nch; ++c) buf[i * nch + c] = extra[std::size_t(c - 1)].image.data()[i];
   }
-  write_oiio(path, "openexr", spec, buf.data());
+  return encode(path, "openexr", spec, buf.data());
 }
 
-void write_png(const fs::path& path, const ImageF& image, const FrameMeta& meta) {
+std::vector<unsigned char> encode_png(const fs::path& path, const ImageF& image, const FrameMeta& meta) {
   detail::check_adc_bits(path, meta.adc_bits);
   if (meta.adc_bits == 0)
     fail(path, "PNG stores integer DN but this frame is float data (adc_bits = 0); write EXR or FITS instead");
@@ -120,10 +123,9 @@ void write_png(const fs::path& path, const ImageF& image, const FrameMeta& meta)
   if (eight) b8.assign(image.data(), image.data() + image.size());  // exact: checked integers <= 255
   else b16.assign(image.data(), image.data() + image.size());
   const void* data = eight ? static_cast<const void*>(b8.data()) : static_cast<const void*>(b16.data());
-  write_oiio(path, "png", spec, data);
+  return encode(path, "png", spec, data);
 }
 
-namespace {
 // expect: OIIO format name the file must have ("openexr", "png"), or nullptr.
 FrameFile read_oiio(const fs::path& path, const char* expect, const char* what) {
   detail::require_readable_file(path);
@@ -208,11 +210,15 @@ FrameFile read_oiio(const fs::path& path, const char* expect, const char* what) 
 }
 
 }  // namespace
-
-FrameFile read_with_oiio(const fs::path& path) { return read_oiio(path, nullptr, nullptr); }
-
-FrameFile read_exr(const fs::path& path) { return read_oiio(path, "openexr", "an EXR"); }
-
-FrameFile read_png(const fs::path& path) { return read_oiio(path, "png", "a PNG"); }
-
 }  // namespace starsim::io
+
+#ifndef STARSIM_VERSION
+#define STARSIM_VERSION "unknown"
+#endif
+
+extern "C" __attribute__((visibility("default"))) const starsim::io::oiio_plugin::Api* starsim_oiio_plugin_api() {
+  static const starsim::io::oiio_plugin::Api api{starsim::io::oiio_plugin::kAbi, STARSIM_VERSION,
+                                                 &starsim::io::encode_exr, &starsim::io::encode_png,
+                                                 &starsim::io::read_oiio};
+  return &api;
+}

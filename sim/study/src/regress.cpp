@@ -132,6 +132,7 @@ RegressSpec load_regress(const std::string& path, const std::vector<scene::Overr
   const std::string dir = p.has_parent_path() ? p.parent_path().string() : ".";
   RegressSpec s;
   s.file = path;
+  s.text = text;
   s.name = p.stem().string();
   if (!root.has_table("regress") && !root.has_table("sweep"))
     root.fail("regress", "a regression study needs a [regress] section (and a [sweep], or regress.study naming one)");
@@ -188,6 +189,15 @@ RegressSpec load_regress(const std::string& path, const std::vector<scene::Overr
   return s;
 }
 
+std::string regress_fingerprint(const RegressSpec& spec) {
+  char b[24];
+  std::snprintf(b, sizeof b, "%016llx",
+                (unsigned long long)derive_seed(0x5ba4d5ULL, spec.text + '\x1f' + sweep_fingerprint(spec.sweep) +
+                                                                 "\x1freplicates=" +
+                                                                 std::to_string(spec.sweep.replicates)));
+  return b;
+}
+
 // ---------------------------------------------------------------- running
 
 Baseline baseline_from_results(const RegressSpec& spec, const SweepPlan& plan, const Table& results,
@@ -222,8 +232,9 @@ Baseline baseline_from_results(const RegressSpec& spec, const SweepPlan& plan, c
   return b;
 }
 
-SweepPlan plan_regress(const RegressSpec& spec) {
-  SweepPlan plan = plan_sweep(spec.sweep);
+SweepPlan plan_regress(const RegressSpec& spec, const std::function<bool(std::size_t)>& load) {
+  SweepPlan plan = plan_sweep(spec.sweep, load);
+  if (load) return plan;
   for (const auto& req : spec.requirements) {
     auto bad = [&](const std::string& key, const std::string& why) {
       const auto it = req.at.find(key);

@@ -258,7 +258,7 @@ SweepSpec load_sweep(const std::string& path, const std::vector<scene::Override>
                      overrides);
 }
 
-SweepPlan plan_sweep(const SweepSpec& spec) {
+SweepPlan plan_sweep(const SweepSpec& spec, const std::function<bool(std::size_t)>& load) {
   SweepPlan plan;
   plan.spec = spec;
   // Value indices of every point.
@@ -294,6 +294,10 @@ SweepPlan plan_sweep(const SweepSpec& spec) {
       pt.label += (a ? ", " : "") + ax.name() + "=" + ax.display(combos[p][a]);
     }
     if (spec.axes.empty()) pt.label = "base";
+    if (p > 0 && load && !load(p)) {
+      pt.loaded = false;
+      return pt;
+    }
     try {
       pt.scenario = experiments::parse_microstep_scenario(spec.base_text, spec.base_file, spec.base_dir, ov);
     } catch (const InputError& e) {

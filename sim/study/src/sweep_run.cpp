@@ -2,6 +2,7 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -18,9 +19,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// What a checkpoint folder must match: the sweep file, the base scenario and
-// the overrides (any change makes the finished points another sweep's).
-std::string fingerprint(const SweepSpec& s) {
+std::string read_file(const fs::path& p) { return read_text_file(p, kMaxJsonBytes, "checkpoint"); }
+
+}  // namespace
+
+// Any change of these makes the finished points another sweep's.
+std::string sweep_fingerprint(const SweepSpec& s) {
   std::string all = s.text + '\0' + s.base_text;
   for (const auto& o : s.overrides) all += '\0' + o.origin();
   char b[24];
@@ -28,9 +32,22 @@ std::string fingerprint(const SweepSpec& s) {
   return b;
 }
 
-std::string read_file(const fs::path& p) { return read_text_file(p, kMaxJsonBytes, "checkpoint"); }
-
-}  // namespace
+Monitor warnings_once(const Monitor& monitor) {
+  struct Seen {
+    std::mutex mu;
+    std::set<std::string> lines;
+  };
+  auto seen = std::make_shared<Seen>();
+  Monitor m;
+  m.on_warning = [seen, monitor](const std::string& w) {
+    {
+      std::lock_guard<std::mutex> g(seen->mu);
+      if (!seen->lines.insert(w).second) return;
+    }
+    monitor.warning(w);
+  };
+  return m;
+}
 
 std::vector<std::string> SweepExperiment::plan() const {
   std::vector<std::string> ids;
@@ -46,7 +63,7 @@ SweepOutcome run_sweep(const SweepPlan& plan, const std::string& out_dir, const 
   const fs::path target = out.target();
   const fs::path ckpt = target.parent_path() / ("." + target.filename().string() + ".starsim-sweep");
   const fs::path points = ckpt / "points";
-  const std::string fp = fingerprint(plan.spec);
+  const std::string fp = sweep_fingerprint(plan.spec);
   const nlohmann::json header{{"fingerprint", fp}, {"sweep", plan.spec.file}, {"tasks", plan.tasks.size()}};
   std::error_code ec;
   if (fs::exists(ckpt / "sweep.json", ec)) {
@@ -89,17 +106,7 @@ SweepOutcome run_sweep(const SweepPlan& plan, const std::string& out_dir, const 
   }
   if (outcome.tasks_resumed) monitor.note("resumed " + std::to_string(outcome.tasks_resumed) + " finished tasks");
 
-  std::mutex mu;
-  std::set<std::string> warned;
-  Monitor task_monitor;
-  task_monitor.on_warning = [&](const std::string& w) {
-    {
-      std::lock_guard<std::mutex> g(mu);
-      if (!warned.insert(w).second) return;  // each distinct warning once
-    }
-    monitor.warning(w);
-  };
-  const SweepExperiment experiment(plan, task_monitor);
+  const SweepExperiment experiment(plan, warnings_once(monitor));
   const std::uint64_t total = plan.tasks.size();
   std::atomic<std::uint64_t> done{outcome.tasks_resumed};
   monitor.progress("tasks", done.load(), total);
@@ -114,12 +121,16 @@ SweepOutcome run_sweep(const SweepPlan& plan, const std::string& out_dir, const 
   const std::vector<TaskResult> results = run_tasks(experiment, std::move(known), commit);
   outcome.tasks_run = plan.tasks.size() - outcome.tasks_resumed;
 
-  const SweepResults reduced = reduce_sweep(plan, results);
-  outcome.summary = sweep_markdown(plan, reduced);
-  write_sweep_files(plan, reduced, out);
-  out.commit();
+  outcome.summary = commit_sweep(plan, results, out);
   fs::remove_all(ckpt, ec);
   return outcome;
+}
+
+std::string commit_sweep(const SweepPlan& plan, const std::vector<TaskResult>& tasks, io::OutputDir& out) {
+  const SweepResults reduced = reduce_sweep(plan, tasks);
+  write_sweep_files(plan, reduced, out);
+  out.commit();
+  return sweep_markdown(plan, reduced);
 }
 
 }  // namespace starsim::study

@@ -90,6 +90,7 @@ TaskResult task_from_json(const nlohmann::json& j, const std::string& what) {
 }
 
 TaskResult run_task(const SweepPlan& plan, const SweepTask& task, const Monitor& monitor) {
+  if (!plan.points[task.point].loaded) throw std::logic_error("run_task: point not loaded in this partial plan");
   experiments::MicrostepScenario s = plan.points[task.point].scenario;
   s.base.seed = task.seed;
   TaskResult out{Table("task", task_columns()), {}};

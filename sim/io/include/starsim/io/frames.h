@@ -26,6 +26,12 @@ bool is_frame_file(const std::filesystem::path& path);  // known extension?
 // attributes; exposure_s falls back to the standard "ExposureTime" tag.
 FrameFile read_with_oiio(const std::filesystem::path& path);
 
+// EXR, PNG and TIFF go through an OpenImageIO plugin loaded on first use
+// (src/oiio_plugin.h). Loading it now, before a command sizes its work
+// against the address-space limit, makes those checks count its libraries;
+// false (and nothing thrown) when it cannot be loaded: first use reports why.
+bool preload_image_plugin() noexcept;
+
 // Reads any supported frame by extension.
 FrameFile read_frame_file(const std::filesystem::path& path);
 ImageF read_frame(const std::filesystem::path& path);

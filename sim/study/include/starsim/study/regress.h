@@ -77,6 +77,7 @@ struct Requirement {
 
 struct RegressSpec {
   std::string file;           // the study file
+  std::string text;           // its text
   std::string name;           // its stem: "table1"
   std::string baseline_file;  // resolved path
   SweepSpec sweep;            // with every override (file and command line)
@@ -90,6 +91,9 @@ struct RegressSpec {
 };
 // InputError "FILE:LINE: key 'regress.x': reason".
 RegressSpec load_regress(const std::string& path, const std::vector<scene::Override>& overrides = {});
+// What the study's tasks and comparison depend on (shards must match it): its
+// file's text and the sweep's fingerprint (sweep_run.h), 16 hex digits.
+std::string regress_fingerprint(const RegressSpec& spec);
 
 // One number of a study: mean, standard error and n over the replicates.
 struct BaselineRow {
@@ -111,7 +115,9 @@ struct Baseline {
 
 // Plans the study (plan_sweep) and checks that every requirement names a
 // run, axis, method and point of it (InputError at the requirement's line).
-SweepPlan plan_regress(const RegressSpec& spec);
+// The study's sweep planned, its requirements checked against it (`load`: a
+// partial plan as plan_sweep takes it, requirements then not checked).
+SweepPlan plan_regress(const RegressSpec& spec, const std::function<bool(std::size_t point)>& load = {});
 // Runs the planned study (TBB, progress as "tasks"), its results as a Baseline.
 Baseline run_study(const RegressSpec& spec, const SweepPlan& plan, const std::string& starsim_version,
                    const Monitor& monitor = {});

@@ -37,6 +37,7 @@
 // with KEY the point's "key=value;key=value" text. Either way a point's
 // numbers depend only on its own values, never on what else is swept.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -88,6 +89,7 @@ struct SweepPoint {
   std::string key;                    // "k1=v1;k2=v2": seeds, checkpoint names
   std::string label;                  // "fill_x=0.75, placement=offset"
   experiments::MicrostepScenario scenario;  // loaded with the point's overrides (seed of replicate 0 set by the policy)
+  bool loaded = true;                 // false: left out of a partial plan (its tasks cannot run)
 };
 
 struct SweepTask {
@@ -118,6 +120,9 @@ SweepSpec parse_sweep_section(const scene::ParamTable& root, const std::string& 
 
 // Every point loaded and validated (InputError "FILE:LINE: axis 'KEY' value V: ..."
 // naming the axis and value), every task seeded. Runs nothing.
-SweepPlan plan_sweep(const SweepSpec& spec);
+// `load`, when given, picks the points to load (a shard loads only those its
+// tasks need; point 0 always, for the plots): the others keep key, label and
+// task ids but no scenario, and are not validated.
+SweepPlan plan_sweep(const SweepSpec& spec, const std::function<bool(std::size_t point)>& load = {});
 
 }  // namespace starsim::study

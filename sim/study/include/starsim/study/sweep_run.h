@@ -89,6 +89,14 @@ class SweepExperiment {
   Monitor monitor_;
 };
 
+// The tasks' monitor: warnings only, each distinct one passed to `monitor`
+// once (many tasks of a sweep warn alike); thread-safe.
+Monitor warnings_once(const Monitor& monitor);
+
+// What a sweep's tasks depend on: the sweep file's text, the base scenario's
+// and the overrides (16 hex digits). Checkpoints and shards must match it.
+std::string sweep_fingerprint(const SweepSpec& spec);
+
 struct SweepOptions {
   bool force = false;   // replace a folder that is not a starsim run; discard checkpoints
   bool resume = false;  // finish an interrupted sweep from its checkpoints
@@ -100,5 +108,10 @@ struct SweepOutcome {
   std::size_t tasks_run = 0, tasks_resumed = 0;
 };
 SweepOutcome run_sweep(const SweepPlan& plan, const std::string& out_dir, const SweepOptions& options = {});
+
+// The result folder from the tasks' results (plan order, each read back from
+// its JSON text): reduce, write_sweep_files, commit. Returns the summary.
+// What run_sweep does once its tasks are done, and what merge does.
+std::string commit_sweep(const SweepPlan& plan, const std::vector<TaskResult>& tasks, io::OutputDir& out);
 
 }  // namespace starsim::study

@@ -39,9 +39,11 @@ namespace {
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 pid_t spawn(const std::vector<std::string>& args, const fs::path& cwd) {
+  std::fflush(nullptr);  // nothing buffered is written twice by the child
   const pid_t pid = ::fork();
   if (pid == 0) {
     if (::chdir(cwd.c_str()) != 0) ::_exit(127);
+    if (std::FILE* null = std::freopen("/dev/null", "w", stdout); !null) ::_exit(127);  // --version prints
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);

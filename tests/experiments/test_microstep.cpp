@@ -164,6 +164,42 @@ start_uy = 0.875
   CHECK(q.x_px == Approx(p.x_px).margin(1e-9));
 }
 
+TEST_CASE("field_x_deg / field_y_deg start a run at any field point whatever its direction: tilt_deg t along x is field_x_deg t",
+          "[microstep]") {
+  const auto load = [](const std::string& run) {
+    return parse_microstep_scenario(small_scenario("positions = 6\nframes_per_position = 2\n",
+                                                   "[[microstep.run]]\nname = \"r\"\nrole = \"calibration\"\n" + run),
+                                    "f.toml");
+  };
+  // The seed's tilt along x and the same start as a field point: the same run, bit for bit.
+  const MicrostepScenario a = load("tilt_deg = 8.0\ndirection_deg = 0.0\n");
+  const MicrostepScenario b = load("field_x_deg = 8.0\ndirection_deg = 0.0\n");
+  const MeasuredRun ra = simulate_run(a, a.runs[0]), rb = simulate_run(b, b.runs[0]);
+  REQUIRE(ra.positions.size() == rb.positions.size());
+  for (std::size_t i = 0; i < ra.positions.size(); ++i) {
+    CHECK(ra.positions[i].mean_x == rb.positions[i].mean_x);
+    CHECK(ra.positions[i].true_x == rb.positions[i].true_x);
+  }
+  // A field point off both axes, moving along y: it starts there, the PSF is that
+  // point's, and the motion is along y only.
+  const MicrostepScenario c = load("field_x_deg = 3.0\nfield_y_deg = -5.0\ndirection_deg = 90.0\n");
+  const auto f = run_field_point(c.runs[0]);
+  CHECK(f.x_deg == 3.0);
+  CHECK(f.y_deg == -5.0);
+  const auto t = trajectory(c, c.runs[0]);
+  CHECK(t[0].commanded_x_deg == 3.0);
+  CHECK(t[0].commanded_y_deg == -5.0);
+  CHECK(t.back().commanded_x_deg == Approx(3.0).margin(1e-12));
+  CHECK(t.back().commanded_y_deg - t[0].commanded_y_deg == Approx(5.0 / 3600.0).epsilon(1e-9));
+  // Refused: both forms at once, a field point off the frame, a string, beyond 80 deg.
+  CHECK_THROWS_WITH(load("field_x_deg = 1.0\ntilt_deg = 2.0\n"),
+                    Catch::Contains("'microstep.run[0].field_x_deg'") && Catch::Contains("not both"));
+  CHECK_THROWS_WITH(load("field_y_deg = 30.0\n"), Catch::Contains("'microstep.run[0].field_y_deg'") &&
+                                                       Catch::Contains("outside"));
+  CHECK_THROWS_AS(load("field_x_deg = \"one\"\n"), InputError);
+  CHECK_THROWS_AS(load("field_y_deg = 90.0\n"), InputError);
+}
+
 TEST_CASE("frames written to disk and analysed from disk give the in-memory numbers bit for bit",
           "[microstep][io]") {
   const std::string text = small_scenario("positions = 12\nframes_per_position = 3\n");

@@ -39,8 +39,8 @@ scene::PsfSpec run_psf(const MicrostepScenario& s, const RunSpec& run) {
 }  // namespace
 
 FieldPoint run_field_point(const RunSpec& run) {
-  const double d = run.direction_deg * kDeg;
-  return {run.tilt_deg * std::cos(d), run.tilt_deg * std::sin(d)};
+  const auto [x, y] = run_start_deg(run);
+  return {x, y};
 }
 
 optics::PsfPtr run_psf_model(const MicrostepScenario& s, const RunSpec& run) {
@@ -114,7 +114,7 @@ void finish_steps(MeasuredRun& m) {
 std::vector<TurntablePosition> trajectory(const MicrostepScenario& s, const RunSpec& run) {
   const optics::Camera cam = s.base.camera_model();
   const double c = std::cos(run.direction_deg * kDeg), sn = std::sin(run.direction_deg * kDeg);
-  double fx0 = run.tilt_deg * c, fy0 = run.tilt_deg * sn;
+  auto [fx0, fy0] = run_start_deg(run);
   if (run.start_ux || run.start_uy) {
     // Nudge the start (by less than a pixel) to the requested sub-pixel position.
     const optics::PixelPosition p = cam.project(fx0, fy0);
@@ -159,7 +159,7 @@ Window run_window(const MicrostepScenario& s, const std::vector<TurntablePositio
   if (!(cx >= 0 && cx <= W - 1 && cy >= 0 && cy <= H - 1))
     throw InputError(s.base.file + ": the micro-step trajectory (centre at pixel " + detail::fixed(cx, 1) + ", " +
                      detail::fixed(cy, 1) + ") leaves the " + std::to_string(W) + " x " + std::to_string(H) +
-                     " frame: reduce tilt_deg");
+                     " frame: move the run's start (tilt_deg or field_x_deg / field_y_deg) inwards");
   Window win{int(std::lround(cx)) - w / 2, int(std::lround(cy)) - w / 2, w, w};
   win.x0 = std::clamp(win.x0, 0, W - w);
   win.y0 = std::clamp(win.y0, 0, H - w);

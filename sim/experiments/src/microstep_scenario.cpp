@@ -23,6 +23,12 @@
 
 namespace starsim::experiments {
 
+std::array<double, 2> run_start_deg(const RunSpec& run) {
+  if (run.field_deg) return *run.field_deg;
+  const double d = run.direction_deg * M_PI / 180.0;
+  return {run.tilt_deg * std::cos(d), run.tilt_deg * std::sin(d)};
+}
+
 namespace {
 
 using scene::ParamTable;
@@ -128,21 +134,30 @@ RunSpec load_run(const ParamTable& t, int index, const scene::Scenario& base, co
   r.name = *name;
   r.tilt_deg = t.get_double("tilt_deg", r.tilt_deg);
   if (std::abs(r.tilt_deg) >= 80.0) t.fail("tilt_deg", "must be within +-80 deg");
+  if (t.has("field_x_deg") || t.has("field_y_deg")) {
+    const std::string key = t.has("field_x_deg") ? "field_x_deg" : "field_y_deg";
+    if (t.has("tilt_deg"))
+      t.fail(key, "give the start either as field_x_deg / field_y_deg or as tilt_deg along the direction, not both");
+    const double fx = t.get_double_in("field_x_deg", 0.0, -80.0, 80.0, "deg");
+    const double fy = t.get_double_in("field_y_deg", 0.0, -80.0, 80.0, "deg");
+    r.field_deg = std::array<double, 2>{fx, fy};
+  }
   r.direction_deg = t.get_double("direction_deg", r.direction_deg);
   if (std::abs(r.direction_deg) > 360.0) t.fail("direction_deg", "must be within +-360 deg");
   {
-    const double d = r.direction_deg * M_PI / 180.0;
-    const optics::PixelPosition p = base.camera_model().project(r.tilt_deg * std::cos(d), r.tilt_deg * std::sin(d));
+    const auto [fx, fy] = run_start_deg(r);
+    const optics::PixelPosition p = base.camera_model().project(fx, fy);
     const auto& sensor = base.detector.sensor;
     if (!(p.x_px >= 0 && p.x_px <= sensor.width_px - 1 && p.y_px >= 0 && p.y_px <= sensor.height_px - 1)) {
       std::ostringstream os;
       os << "puts the run's start at pixel (" << p.x_px << ", " << p.y_px << "), outside the " << sensor.width_px
          << " x " << sensor.height_px << " frame";
-      t.fail(t.has("tilt_deg") ? "tilt_deg" : "direction_deg", os.str());
+      t.fail(r.field_deg ? (t.has("field_x_deg") ? "field_x_deg" : "field_y_deg")
+                         : t.has("tilt_deg") ? "tilt_deg" : "direction_deg",
+             os.str());
     }
     // The travel must fit in the window (with 4 px to spare, as run_window checks exactly).
-    const double scale = base.camera_model().plate_scale(r.tilt_deg * std::cos(d), r.tilt_deg * std::sin(d))
-                             .radial_arcsec_per_px;
+    const double scale = base.camera_model().plate_scale(fx, fy).radial_arcsec_per_px;
     const double travel = (m.positions - 1) * m.step_arcsec / scale;
     if (travel > m.window_px - 4) {
       std::ostringstream os;

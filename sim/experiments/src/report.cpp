@@ -66,7 +66,9 @@ double mean_frac(const std::vector<double>& v) {
 std::string describe(const MicrostepScenario& s, const StudyRun& r) {
   const RunSpec& sp = r.measured.spec;
   std::ostringstream o;
-  o << "tilt " << fixed(sp.tilt_deg, 0) << "°, dir " << fixed(sp.direction_deg, 0) << "°";
+  if (sp.field_deg) o << "field (" << fixed((*sp.field_deg)[0], 1) << "°, " << fixed((*sp.field_deg)[1], 1) << "°)";
+  else o << "tilt " << fixed(sp.tilt_deg, 0) << "°";
+  o << ", dir " << fixed(sp.direction_deg, 0) << "°";
   const RunAxes a = run_axes(sp);
   // Sub-pixel coordinate across the motion: true (measured).
   std::vector<double> tx, ty;
@@ -78,7 +80,8 @@ std::string describe(const MicrostepScenario& s, const StudyRun& r) {
   if (a.y && !a.x && r.y) o << ", UX " << fixed(mean_frac(tx), 2) << " (measured " << fixed(mean_frac(r.y->across), 2) << ")";
   if (sp.psf_sigma_px) o << ", PSF σ " << fixed(*sp.psf_sigma_px, 2) << " px";
   else if (s.base.psf.model == scene::PsfModel::Gaussian) o << ", PSF σ " << fixed(s.base.psf.gaussian.sigma_x_px, 2) << " px";
-  if (s.base.psf.field_dependent && sp.tilt_deg != 0.0) o << " + field aberrations";
+  const auto start = run_start_deg(sp);
+  if (s.base.psf.field_dependent && (start[0] != 0.0 || start[1] != 0.0)) o << " + field aberrations";
   int frames = 0;
   for (const auto& p : r.measured.positions) frames += p.frames_ok;
   if (frames > 0) o << ", " << fixed(100.0 * r.measured.saturated_frames / frames, 0) << "% of frames saturated";

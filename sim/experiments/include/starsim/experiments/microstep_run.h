@@ -13,7 +13,7 @@
 // run.index, i) (normal() twice: x then y). The true pixel position is
 // Camera::project(a_i), so the plate scale is that of the field. The PSF is
 // the scenario's PSF (scene::build_psf) at the run's nominal field point
-// tilt_deg * (cos d, sin d), the turntable tilt, for every position: over the
+// ((field_x_deg, field_y_deg), or tilt_deg * (cos d, sin d), the turntable tilt) for every position: over the
 // ~0.03 deg travel and the sub-pixel start offsets the field PSF of
 // docs/physics.md section 5 changes by under 0.002 px (at 8 deg), far below the
 // noise, and one PSF per run keeps the pixel integration separable.
@@ -55,7 +55,7 @@ struct TurntablePosition {
 struct FieldPoint {
   double x_deg = 0, y_deg = 0;
 };
-// Where the run's PSF is evaluated: tilt_deg * (cos d, sin d).
+// Where the run's PSF is evaluated: its start field point (run_start_deg).
 FieldPoint run_field_point(const RunSpec& run);
 // The PSF every frame of the run is rendered with (the base PSF at the run's
 // field point, its Gaussian sigma replaced by run.psf_sigma_px when given).

@@ -22,8 +22,9 @@
 // | image                  | -      | "dn"    | "dn" full chain, "mean_dn" noise-free DN,      |
 // |                        |        |         | "mean_electrons" noise-free electrons (no ADC)|
 //
-// [[microstep.run]] (RunSpec): name, tilt_deg, direction_deg, start_ux,
+// [[microstep.run]] (RunSpec): name, tilt_deg or field_x_deg/field_y_deg, direction_deg, start_ux,
 // start_uy, psf_sigma_px, role, frames_csv (see RunSpec below).
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -54,11 +55,14 @@ enum class RunRole { Calibration, Evaluation };
 
 // One turntable run. The star's field angles at position i are
 //   (fx, fy) = start + i * step * (cos d, sin d) + turntable error,
-// start = tilt_deg * (cos d, sin d), nudged by less than a pixel when
-// start_ux / start_uy ask for the sub-pixel start of the projected position.
+// start = (field_x_deg, field_y_deg) when given (any field point, whatever the direction of
+// motion), else tilt_deg * (cos d, sin d) (the seed's turntable tilt along the
+// direction), nudged by less than a pixel when start_ux / start_uy ask for the
+// sub-pixel start of the projected position.
 struct RunSpec {
   std::string name;                    // unique, [A-Za-z0-9_-]
   double tilt_deg = 0.0;               // start field angle along the direction (seed: 0, 8)
+  std::optional<std::array<double, 2>> field_deg;  // field_x_deg, field_y_deg: start field point; excludes tilt_deg
   double direction_deg = 0.0;          // 0 = +x, 90 = +y, 45 = diagonal
   std::optional<double> start_ux;      // sub-pixel x of the start, [0, 1)
   std::optional<double> start_uy;      // sub-pixel y of the start, [0, 1)
@@ -67,6 +71,9 @@ struct RunSpec {
   std::string frames_csv;              // non-empty: measured frames on disk (absolute path)
   int index = 0;                       // position in the file: keys its random numbers
 };
+
+// The start field point (x, y) of a run, deg: (field_x_deg, field_y_deg), or tilt_deg along the direction.
+std::array<double, 2> run_start_deg(const RunSpec& run);
 
 // [centroid]
 // | key          | unit | default          | meaning                                      |

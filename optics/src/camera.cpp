@@ -109,6 +109,13 @@ double Camera::field_height_deg_at(double x_px, double y_px) const {
   return field_height_deg(a.x_deg, a.y_deg);
 }
 
+double Camera::relative_illumination(double field_x_deg, double field_y_deg) const {
+  if (p_.illumination == CameraParams::Illumination::None) return 1.0;
+  const double X = std::tan(field_x_deg * kDeg), Y = std::tan(field_y_deg * kDeg);
+  const double q = 1.0 + X * X + Y * Y;  // 1 / cos^2 H
+  return 1.0 / (q * q);
+}
+
 PlateScale Camera::plate_scale(double fx_deg, double fy_deg) const {
   check_field_angle(fx_deg, "field_x_deg");
   check_field_angle(fy_deg, "field_y_deg");

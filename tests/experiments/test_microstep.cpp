@@ -200,6 +200,32 @@ TEST_CASE("field_x_deg / field_y_deg start a run at any field point whatever its
   CHECK_THROWS_AS(load("field_y_deg = 90.0\n"), InputError);
 }
 
+TEST_CASE("cos^4 relative illumination dims a run's star by cos^4 of the field height at every position",
+          "[microstep]") {
+  const std::vector<scene::Override> plain{{"detector.background_e_per_px_s", "0.0"},
+                                           {"microstep.image", "\"mean_electrons\""},
+                                           {"microstep.turntable_error_arcsec", "0.0"}};
+  auto lit = plain;
+  lit.push_back({"camera.relative_illumination", "\"cos4\""});
+  const std::string text = small_scenario("positions = 4\nframes_per_position = 1\n",
+                                          "[[microstep.run]]\nname = \"r\"\nrole = \"calibration\"\ntilt_deg = 8.0\n");
+  const MicrostepScenario a = parse_microstep_scenario(text, "i.toml", ".", plain);
+  const MicrostepScenario b = parse_microstep_scenario(text, "i.toml", ".", lit);
+  const auto traj = trajectory(b, b.runs[0]);
+  auto total = [](const ImageF& img) {
+    double sum = 0;
+    for (float v : img.pixels()) sum += v;
+    return sum;
+  };
+  for (int i = 0; i < 4; ++i) {
+    const double h = optics::field_height_deg(traj[std::size_t(i)].actual_x_deg, traj[std::size_t(i)].actual_y_deg);
+    const double ratio = total(render_position(b, b.runs[0], traj, i)[0]) /
+                         total(render_position(a, a.runs[0], trajectory(a, a.runs[0]), i)[0]);
+    CHECK(ratio == Approx(std::pow(std::cos(h * M_PI / 180.0), 4)).epsilon(1e-6));
+    CHECK(ratio == Approx(0.9616).margin(2e-4));  // cos^4 8 deg = 0.96163
+  }
+}
+
 TEST_CASE("frames written to disk and analysed from disk give the in-memory numbers bit for bit",
           "[microstep][io]") {
   const std::string text = small_scenario("positions = 12\nframes_per_position = 3\n");

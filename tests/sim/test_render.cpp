@@ -5,8 +5,10 @@
 
 #include <cmath>
 #include <cstring>
+#include <string>
 
 #include "starsim/detector/pixel_response.h"
+#include "starsim/optics/camera.h"
 #include "starsim/optics/gaussian.h"
 #include "starsim/render/scene.h"
 #include "starsim/scene/scenario.h"
@@ -154,6 +156,36 @@ TEST_CASE("Stars given by field angles land where the camera projects them and c
   double sum = 0;
   for (double v : e.pixels()) sum += v;
   CHECK(sum == Approx(5000).epsilon(1e-9));
+}
+
+TEST_CASE("cos^4 relative illumination scales a star's flux by cos^4 of its field height, and none leaves it",
+          "[render]") {
+  std::string text = kScene;
+  text.replace(text.find("[camera]\n"), 9, "[camera]\nrelative_illumination = \"cos4\"\n");
+  const render::Scene plain(scene::parse_scenario(kScene, "test.toml"));
+  const render::Scene lit(scene::parse_scenario(text, "test.toml"));
+  REQUIRE(lit.stars().size() == plain.stars().size());
+  for (std::size_t i = 0; i < plain.stars().size(); ++i) {
+    const auto& a = plain.stars()[i];
+    const auto& b = lit.stars()[i];
+    const double h = optics::field_height_deg(a.field_x_deg, a.field_y_deg) * 3.14159265358979323846 / 180.0;
+    CHECK(b.electrons / a.electrons == Approx(std::pow(std::cos(h), 4)).epsilon(1e-12));
+    CHECK(lit.camera().relative_illumination(a.field_x_deg, a.field_y_deg) ==
+          Approx(std::pow(std::cos(h), 4)).epsilon(1e-12));
+  }
+  // What is rendered is the dimmed flux: the isolated star of the window test above.
+  const ImageD e = lit.expected_electrons(Window{190, 105, 30, 30});
+  double sum = 0;
+  for (double v : e.pixels()) sum += v;
+  CHECK(sum == Approx(5000 * lit.stars()[1].electrons / plain.stars()[1].electrons).epsilon(1e-9));
+  CHECK(sum < 4990);
+  CHECK(plain.camera().relative_illumination(-3.0, 2.0) == 1.0);
+  CHECK(lit.camera().relative_illumination(0.0, 0.0) == 1.0);
+  CHECK_THROWS_WITH(scene::parse_scenario(
+                        std::string(kScene).replace(std::string(kScene).find("[camera]\n"), 9,
+                                                    "[camera]\nrelative_illumination = \"cos3\"\n"),
+                        "test.toml"),
+                    Catch::Contains("'camera.relative_illumination'") && Catch::Contains("cos4"));
 }
 
 TEST_CASE("The banded parallel render equals the detector applied to the full-frame expected image",

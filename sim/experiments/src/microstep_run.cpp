@@ -247,7 +247,9 @@ struct RunRenderer {
     const TurntablePosition& t = traj[std::size_t(i)];
     const optics::PixelPosition p = cam().project(t.actual_x_deg, t.actual_y_deg);
     const render::Scene scene =
-        base.with_stars({render::point_star(p.x_px, p.y_px, s.microstep.electrons, star_psf, radius_px)});
+        base.with_stars({render::point_star(p.x_px, p.y_px,
+                                            s.microstep.electrons * cam().relative_illumination(t.actual_x_deg, t.actual_y_deg),
+                                            star_psf, radius_px)});
     const ImageD expected = scene.expected_electrons(win);
     const detector::Detector& d = scene.detector();
     const int nf = s.microstep.frames_per_position;

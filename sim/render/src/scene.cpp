@@ -112,8 +112,9 @@ Scene::Scene(const scene::Scenario& s)
       in.y_px = px.y_px;
     }
     in.magnitude = st.magnitude;
-    in.electrons = st.electrons ? *st.electrons
-                                : optics::Photometry(s.photometry).electrons(*st.magnitude, s.exposure_s);
+    in.electrons = (st.electrons ? *st.electrons
+                                 : optics::Photometry(s.photometry).electrons(*st.magnitude, s.exposure_s)) *
+                   camera_.relative_illumination(in.field_x_deg, in.field_y_deg);
     in.psf = scene::build_psf(st.psf ? *st.psf : s.psf, in.field_x_deg, in.field_y_deg);
     const WindowSize ws = window_size(*in.psf, s.render);
     in.window_radius_px = ws.radius_px;

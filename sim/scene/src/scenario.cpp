@@ -70,6 +70,9 @@ optics::CameraParams load_camera(const ParamTable& t, detector::SensorParams& se
   c.principal_y_px = t.opt_double_in("principal_y_px", -kMaxPositionPx, kMaxPositionPx, "px");
   c.k1 = t.get_double("k1", 0.0);
   c.k2 = t.get_double("k2", 0.0);
+  c.illumination = t.get_choice("relative_illumination", "none", {"none", "cos4"}) == "cos4"
+                       ? optics::CameraParams::Illumination::Cos4
+                       : optics::CameraParams::Illumination::None;
   validate_in([&] { c.validate(sensor.size()); }, t,
               {{"focal_length_m", "focal_length_mm"}, {"pixel_pitch_m", "pixel_pitch_um"}});
   return c;

@@ -9,6 +9,9 @@
 //   principal_y_px   px    (H - 1) / 2    principal point row
 //   k1               1     0              radial distortion on normalised coordinates
 //   k2               1     0                r_d = r (1 + k1 r^2 + k2 r^4)
+//   illumination     -     None           relative illumination of the focal plane: None, or
+//                                         Cos4 = cos^4 H, the natural vignetting of a thin lens
+//                                         (Slater's cos^4 law; Kingslake, Optical System Design, ch. 6)
 //
 // Field angles: a star at field angles (fx, fy) has direction
 // (tan fx, tan fy, 1) in the camera frame (+z the boresight, +x along image
@@ -45,6 +48,8 @@ struct CameraParams {
   std::optional<double> principal_y_px;
   double k1 = 0.0;
   double k2 = 0.0;
+  enum class Illumination { None, Cos4 };
+  Illumination illumination = Illumination::None;
 
   // The seed's camera: 18 deg FOV across its 2048 x 2048 px sensor, no distortion.
   static CameraParams seed_sensor() {
@@ -101,6 +106,9 @@ class Camera {
   //   radial      = 1 / (f (1 + 3 k1 t^2 + 5 k2 t^4)(1 + t^2))   rad/px,  t = tan H
   //   tangential  = cos H / (f (1 + k1 t^2 + k2 t^4))              rad/px
   PlateScale plate_scale(double field_x_deg, double field_y_deg) const;
+  // The factor on a star's flux at a field point: 1 (None), or
+  //   cos^4 H = 1 / (1 + tan^2 fx + tan^2 fy)^2   (Cos4).
+  double relative_illumination(double field_x_deg, double field_y_deg) const;
 
  private:
   CameraParams p_;

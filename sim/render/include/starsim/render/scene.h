@@ -24,7 +24,8 @@ struct StarInstance {
   std::int64_t id = 0;
   double x_px = 0, y_px = 0;                   // true position (light centroid), 0-based pixels
   double field_x_deg = 0, field_y_deg = 0;     // direction (camera model)
-  double electrons = 0;                        // photo-electrons per exposure, 100% fill factor
+  double electrons = 0;                        // photo-electrons per exposure, 100% fill factor, after the
+                                               // camera's relative illumination at its field point
   std::optional<double> magnitude;
   optics::PsfPtr psf;
   double window_radius_px = 0;                 // half-size of the star's render window

@@ -64,6 +64,9 @@ struct ScaleOut {
   bool force = false, resume = false;
   bool active() const { return !shard.empty() || !slurm.empty(); }
 };
+// InputError for options that do not go together (--shard with --slurm; the
+// array options without --slurm; --slurm with --resume).
+void check_scale_out_options(const ScaleOut& so);
 // starsim sweep FILE --shard K/N --out DIR | --slurm WORK --out RESULT
 int sweep_scale_out(const std::string& file, const OverrideArgs& ov, const std::string& out, const ScaleOut& so,
                     Console& console);

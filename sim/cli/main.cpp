@@ -379,8 +379,7 @@ int main(int argc, char** argv) {
     if (*sweep && scale.active()) return starsim::cli::sweep_scale_out(sweep_file, override_args, sweep_out, scale, cli);
     if (*sweep) {
       if (sweep_out.empty()) throw starsim::InputError("sweep: --out FOLDER is required");
-      if (scale.shards || scale.throttle || !scale.sbatch.empty())
-        throw starsim::InputError("--shards, --throttle and --sbatch describe a Slurm array: give --slurm WORK too");
+      starsim::cli::check_scale_out_options(scale);
       const auto plan = starsim::study::plan_sweep(starsim::study::load_sweep(sweep_file, overrides));
       starsim::study::SweepOptions opt;
       opt.force = force;

@@ -155,6 +155,8 @@ int write_slurm(const std::string& command, const std::vector<std::string>& file
   return 0;
 }
 
+}  // namespace
+
 void check_scale_out_options(const ScaleOut& so) {
   if (!so.shard.empty() && !so.slurm.empty()) throw InputError("--shard and --slurm: give one (the array task gives --shard)");
   if (so.slurm.empty() && (so.shards || so.throttle || !so.sbatch.empty()))
@@ -162,8 +164,6 @@ void check_scale_out_options(const ScaleOut& so) {
   if (!so.slurm.empty() && so.resume)
     throw InputError("--slurm --resume: the array tasks always resume; submit again to finish a job");
 }
-
-}  // namespace
 
 std::string build_version() {
   static const std::string v = [] {

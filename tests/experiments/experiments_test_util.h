@@ -3,9 +3,12 @@
 #include <filesystem>
 #include <string>
 
+#include "../scratch.h"
 #include "starsim/experiments/microstep_scenario.h"
 
 namespace starsim::experiments::test {
+
+using starsim::test::scratch_root;
 
 // A paper-like 8-bit sensor (the seed's 2048 px, 18 deg camera) with a short
 // run list; `microstep` goes into [microstep], `runs` replaces the one run,
@@ -51,7 +54,7 @@ role = "calibration"
 
 // A fresh empty folder under the build tree, removed first if it exists.
 inline std::filesystem::path fresh_dir(const std::string& name) {
-  const std::filesystem::path p = std::filesystem::path(STARSIM_BINARY_DIR) / "test_experiments_tmp" / name;
+  const std::filesystem::path p = scratch_root("experiments") / name;
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p.parent_path());
   return p;

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <string>
 
+#include "../scratch.h"
 #include "starsim/core/error.h"
 #include "starsim/core/image.h"
 #include "starsim/io/frame.h"
@@ -18,7 +19,7 @@ namespace fs = std::filesystem;
 
 // An empty scratch folder for one test case under the build tree.
 inline fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::path(STARSIM_BINARY_DIR) / "tests" / "io" / "scratch" / name;
+  const fs::path d = starsim::test::scratch_root("io") / name;
   fs::remove_all(d);
   fs::create_directories(d);
   return d;

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "../scratch.h"
 #include "starsim/io/exr.h"
 #include "starsim/io/fits.h"
 #include "starsim/io/png.h"
@@ -28,7 +29,7 @@ struct Run {
 };
 
 fs::path scratch(const std::string& name) {
-  const fs::path p = fs::path(STARSIM_BINARY_DIR) / "tests" / "sim" / "scratch" / name;
+  const fs::path p = starsim::test::scratch_root("sim") / name;
   fs::remove_all(p);
   fs::create_directories(p);
   return p;

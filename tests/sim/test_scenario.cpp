@@ -6,6 +6,7 @@
 #include <fstream>
 #include <string>
 
+#include "../scratch.h"
 #include "starsim/core/error.h"
 #include "starsim/scene/scenario.h"
 
@@ -142,7 +143,7 @@ TEST_CASE("A missing scenario or PSF file is reported with its path", "[scenario
 TEST_CASE("A tabulated PSF is read from a FITS file next to the scenario and keeps unit flux",
           "[scenario][psf]") {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::path(STARSIM_BINARY_DIR) / "tests" / "sim" / "scratch" / "tabulated";
+  const fs::path dir = starsim::test::scratch_root("sim") / "tabulated";
   fs::remove_all(dir);
   fs::create_directories(dir);
   // An asymmetric PSF sampled at 0.5 px: a Gaussian blob plus a side lobe.
@@ -198,7 +199,7 @@ TEST_CASE("Every render scenario shipped in scenarios/ loads without error", "[s
 
 TEST_CASE("A tabulated PSF table of more than 8192 samples per side is refused, naming the file", "[scenario][psf]") {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::path(STARSIM_BINARY_DIR) / "tests" / "sim" / "scratch" / "tabulated_big";
+  const fs::path dir = starsim::test::scratch_root("sim") / "tabulated_big";
   fs::remove_all(dir);
   fs::create_directories(dir);
   ImageF table(8193, 2, 1.0f);

@@ -24,7 +24,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // A study folder with the tests' small scenario (12 positions x 2 frames).
 std::string study_dir() {
   static const std::string dir = [] {
-    const fs::path d = fs::path(STARSIM_BINARY_DIR) / "test_regress_tmp";
+    const fs::path d = experiments::test::scratch_root("regress");
     fs::create_directories(d);
     std::ofstream(d / "base.toml") << experiments::test::small_scenario(
         "positions = 12\nframes_per_position = 2\n", "",

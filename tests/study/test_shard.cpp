@@ -18,7 +18,7 @@ namespace {
 
 std::string tmp_dir() {
   static const std::string dir = [] {
-    const fs::path d = fs::path(STARSIM_BINARY_DIR) / "test_shard_tmp";
+    const fs::path d = experiments::test::scratch_root("shard");
     fs::remove_all(d);
     fs::create_directories(d);
     std::ofstream(d / "base.toml") << experiments::test::small_scenario(

@@ -20,7 +20,7 @@ namespace {
 // A folder holding base.toml: the tests' small 8-bit scenario, 12 positions x 2 frames.
 std::string base_dir() {
   static const std::string dir = [] {
-    const fs::path d = fs::path(STARSIM_BINARY_DIR) / "test_study_tmp";
+    const fs::path d = experiments::test::scratch_root("study");
     fs::create_directories(d);
     std::ofstream(d / "base.toml") << experiments::test::small_scenario(
         "positions = 12\nframes_per_position = 2\n", "",

@@ -36,6 +36,7 @@
 #include "starsim/render/render_job.h"
 #include "starsim/scene/overrides.h"
 #include "starsim/scene/scenario.h"
+#include "starsim/study/fieldgrid.h"
 #include "starsim/study/sweep.h"
 #include "starsim/study/sweep_run.h"
 
@@ -235,6 +236,19 @@ int main(int argc, char** argv) {
   set_option(micro);
   common(micro);
 
+  // fieldgrid
+  auto* grid = app.add_subcommand("fieldgrid", "micro-step runs over a grid of field points: compensation policies "
+                                               "across the field of view, heat maps");
+  std::string grid_scenario, grid_out;
+  grid->add_option("scenario", grid_scenario,
+                   "scenario TOML with a [fieldgrid] section (default: the embedded wide-field lens, "
+                   "scenarios/fov/widefield.toml)");
+  grid->add_option("--out", grid_out, "output folder (replaced as a whole by the new run)");
+  grid->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
+  grid->add_flag("--print-default", print_default, "print the embedded wide-field scenario and exit");
+  set_option(grid);
+  common(grid);
+
   // sweep
   auto* sweep = app.add_subcommand("sweep", "sweep error sources: one micro-step experiment per point, collected");
   std::string sweep_file, sweep_out;
@@ -312,8 +326,9 @@ int main(int argc, char** argv) {
     std::string msg = one_line(e.what());
     const std::string first = argc > 1 ? argv[1] : "";
     if (!first.empty() && first[0] != '-' && first != "render" && first != "microstep" && first != "sweep" &&
-        first != "regress" && first != "merge" && first != "compensate")
-      msg = "unknown command '" + first + "' (commands: render, microstep, sweep, regress, merge, compensate)";  // e.g. "starsim rendr"
+        first != "regress" && first != "merge" && first != "compensate" && first != "fieldgrid")
+      msg = "unknown command '" + first +
+            "' (commands: render, microstep, fieldgrid, sweep, regress, merge, compensate)";  // e.g. "starsim rendr"
     std::cerr << "starsim: error: " << msg << " (starsim --help)\n";
     return 2;
   }
@@ -375,6 +390,21 @@ int main(int argc, char** argv) {
       const std::string report = starsim::experiments::run_microstep(scn, micro_out, opt);
       console.finish();
       out(report);
+    }
+    if (*grid) {
+      if (print_default) {
+        std::cout << starsim::study::default_fieldgrid_scenario_text();
+        return 0;
+      }
+      if (grid_out.empty()) throw starsim::InputError("fieldgrid: --out FOLDER is required");
+      const auto scn = grid_scenario.empty() ? starsim::study::default_fieldgrid_scenario(overrides)
+                                             : starsim::study::load_fieldgrid_scenario(grid_scenario, overrides);
+      starsim::study::FieldGridOptions opt;
+      opt.force = force;
+      opt.monitor = console.monitor("fieldgrid");
+      const std::string summary = starsim::study::run_fieldgrid(scn, grid_out, opt);
+      console.finish();
+      out(summary);
     }
     if (*sweep && scale.active()) return starsim::cli::sweep_scale_out(sweep_file, override_args, sweep_out, scale, cli);
     if (*sweep) {

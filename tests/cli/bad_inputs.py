@@ -39,6 +39,18 @@ BASES = {
         "centroid": {"method": '"threshold_cog"', "threshold_dn": "120.0"},
         "compensation": {"order": "3", "methods": '["polynomial"]'},
     },
+    # A small field grid: 3 x 3 points, 12 positions.
+    "fieldgrid": {
+        "scene": {"exposure_s": "0.1", "seed": "7"},
+        "camera": {"width_px": "2048", "height_px": "2048", "fov_x_deg": "18.0"},
+        "psf": {"model": '"gaussian"', "sigma_px": "0.45"},
+        "detector": {"fill_x": "0.75", "placement": '"insensitive_left"', "read_noise_e": "30.0",
+                     "full_well_e": "20000.0", "gain_e_per_dn": "40.0", "bias_dn": "8.0", "adc_bits": "8"},
+        "microstep": {"electrons": "40000.0", "positions": "12", "frames_per_position": "2", "window_px": "16"},
+        "centroid": {"method": '"threshold_cog"', "threshold_dn": "20.0"},
+        "compensation": {"order": "3", "harmonics": "1", "methods": '["position"]'},
+        "fieldgrid": {"nx": "3", "ny": "3", "replicates": "2"},
+    },
 }
 
 
@@ -151,7 +163,7 @@ def build_case(case, work):
             f.write(text)
         if "s.toml" not in case.get("args", []):
             args.append("s.toml")
-    args += case.get("args", ["--out", "out"] if command in ("render", "microstep", "sweep") else [])
+    args += case.get("args", ["--out", "out"] if command in ("render", "microstep", "sweep", "fieldgrid") else [])
     return args
 
 

@@ -275,3 +275,27 @@ TEST_CASE("Override (--set) values are validated exactly like keys in the file, 
   CHECK(scene::parse_override("a[name=x=y].b=c=d").key == "a[name=x=y].b");
   CHECK(scene::parse_override("a[name=x=y].b=c=d").value == "c=d");
 }
+
+TEST_CASE("Field aberrations apply to every PSF model: an Airy, defocus or elliptical PSF grows off axis",
+          "[scenario][psf]") {
+  const std::string field = "[psf.field]\ncurvature_px_per_deg2 = 0.004\nastigmatism_px_per_deg2 = 0.008\n"
+                            "coma_px_per_deg = 0.05\n";
+  const std::string stars = "[[star]]\nx_px = 30.0\ny_px = 20.0\nelectrons = 1000.0\n";
+  for (const std::string psf : {std::string("model = \"airy\"\naperture_mm = 10.0\n"),
+                                std::string("model = \"defocus\"\ncore = \"gaussian\"\nsigma_px = 0.4\ndefocus_blur_px = 1.5\n"),
+                                std::string("model = \"gaussian\"\nsigma_x_px = 0.6\nsigma_y_px = 0.4\n")}) {
+    INFO(psf);
+    const auto s = scene::parse_scenario(kBase + "[psf]\n" + psf + field + stars, "f.toml");
+    REQUIRE(s.psf.field_dependent);
+    const optics::PsfPtr axis = scene::build_psf(s.psf, 0.0, 0.0), edge = scene::build_psf(s.psf, 8.0, 0.0);
+    // Off axis the spot is wider along the radial direction (x here) and keeps its light centroid.
+    double wa = 0, we = 0, fa = 0, fe = 0, mx = 0;
+    for (double y = -8; y < 8; y += 0.05)
+      for (double x = -8; x < 8; x += 0.05) {
+        const double da = axis->density(x, y), de = edge->density(x, y);
+        fa += da, fe += de, wa += da * x * x, we += de * x * x, mx += de * x;
+      }
+    CHECK(we / fe > 1.5 * wa / fa);
+    CHECK(std::abs(mx / fe) < 0.01);
+  }
+}

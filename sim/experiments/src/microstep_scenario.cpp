@@ -395,15 +395,11 @@ RunAxes run_axes(const RunSpec& r) {
   return {std::abs(std::cos(d)) > 1e-9, std::abs(std::sin(d)) > 1e-9};
 }
 
-MicrostepScenario parse_microstep_scenario(const std::string& text, const std::string& file_name,
-                                           const std::string& base_dir,
-                                           const std::vector<scene::Override>& overrides) {
-  const scene::Document doc = scene::make_document(text, file_name, overrides);
-  const ParamTable root(doc.root, file_name, doc.origins);
-  root.set_driver("starsim microstep", scene::all_sections());
+MicrostepScenario parse_microstep_tables(const ParamTable& root, const std::string& text, const std::string& file_name,
+                                         const std::string& base_dir, bool runs_from_file) {
   MicrostepScenario s;
   s.base_dir = base_dir;
-  s.base = scene::parse_scenario_tables(root, doc.text, file_name, base_dir);
+  s.base = scene::parse_scenario_tables(root, text, file_name, base_dir);
   if (root.has("star"))
     root.fail("star", "a micro-step scenario has one star, set by [microstep] electrons or magnitude: remove [[star]]");
   if (root.sub("scene").has("frames"))
@@ -411,18 +407,32 @@ MicrostepScenario parse_microstep_scenario(const std::string& text, const std::s
 
   const ParamTable m = root.sub("microstep");
   s.microstep = load_microstep(m, s.base);
-  const auto runs = m.tables("run");
-  if (runs.empty()) m.fail("run", "add at least one [[microstep.run]]");
-  std::set<std::string> names;
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    RunSpec r = load_run(runs[i], int(i), s.base, s.microstep, m, base_dir);
-    if (!names.insert(r.name).second) runs[i].fail("name", "run name '" + r.name + "' is used twice");
-    s.runs.push_back(std::move(r));
+  if (runs_from_file) {
+    const auto runs = m.tables("run");
+    if (runs.empty()) m.fail("run", "add at least one [[microstep.run]]");
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      RunSpec r = load_run(runs[i], int(i), s.base, s.microstep, m, base_dir);
+      if (!names.insert(r.name).second) runs[i].fail("name", "run name '" + r.name + "' is used twice");
+      s.runs.push_back(std::move(r));
+    }
+    if (s.runs.size() > 4096) m.fail("run", "at most 4096 runs");
+  } else if (m.has("run")) {
+    m.fail("run", "this command makes its own runs: remove [[microstep.run]]");
   }
-  if (s.runs.size() > 4096) m.fail("run", "at most 4096 runs");
   s.centroid = load_centroid(root.sub("centroid"), s);
   s.compensation = load_compensation(root.sub("compensation"), s);
-  s.report = load_report(root.sub("report"), s);
+  if (runs_from_file) s.report = load_report(root.sub("report"), s);
+  return s;
+}
+
+MicrostepScenario parse_microstep_scenario(const std::string& text, const std::string& file_name,
+                                           const std::string& base_dir,
+                                           const std::vector<scene::Override>& overrides) {
+  const scene::Document doc = scene::make_document(text, file_name, overrides);
+  const ParamTable root(doc.root, file_name, doc.origins);
+  root.set_driver("starsim microstep", scene::all_sections());
+  MicrostepScenario s = parse_microstep_tables(root, doc.text, file_name, base_dir, true);
   root.check_unused();
   return s;
 }

@@ -254,27 +254,53 @@ std::string render_heatmap_svg(const HeatmapSpec& h) {
   const std::size_t nx = h.x_ticks.size(), ny = h.y_ticks.size();
   if (nx == 0 || ny == 0 || h.z.size() != nx * ny)
     throw std::invalid_argument("render_heatmap_svg: z must hold x_ticks.size() * y_ticks.size() values");
+  if ((!h.faint.empty() && h.faint.size() != nx * ny) || (!h.region.empty() && h.region.size() != nx * ny))
+    throw std::invalid_argument("render_heatmap_svg: faint and region need one entry per cell");
   double z0 = 1e300, z1 = -1e300;
   for (double v : h.z)
     if (std::isfinite(v)) z0 = std::min(z0, v), z1 = std::max(z1, v);
   if (z0 > z1) z0 = 0, z1 = 1;
+  if (h.z_min) z0 = *h.z_min;
+  if (h.z_max) z1 = *h.z_max;
   if (!(z1 > z0)) z1 = z0 + std::max(1e-12, std::abs(z0) * 1e-6);
   const double W = h.width_px, H = h.height_px;
-  const double L = 86, R = 96, T = 34, B = 52;
+  const double L = 86, R = 96, T = 34, B = h.footnote.empty() ? 52 : 70;
   const double pw = W - L - R, ph = H - T - B, cw = pw / double(nx), chh = ph / double(ny);
   std::ostringstream o;
   open_svg(o, h.width_px, h.height_px, h.title, L + pw / 2);
+  if (!h.faint.empty())
+    o << "<defs><pattern id=\"ns\" width=\"6\" height=\"6\" patternUnits=\"userSpaceOnUse\">"
+         "<path d=\"M0,6 L6,0\" stroke=\"#808080\" stroke-width=\"1\"/></pattern></defs>\n";
   for (std::size_t iy = 0; iy < ny; ++iy)
     for (std::size_t ix = 0; ix < nx; ++ix) {
       const double v = h.z[iy * nx + ix];
       const double x = L + cw * double(ix), y = T + ph - chh * double(iy + 1);  // y grows upward
-      const double t = (v - z0) / (z1 - z0);
+      const double t = std::clamp((v - z0) / (z1 - z0), 0.0, 1.0);
       o << "<rect x=\"" << num(x) << "\" y=\"" << num(y) << "\" width=\"" << num(cw) << "\" height=\"" << num(chh)
         << "\" fill=\"" << (std::isfinite(v) ? ramp(t) : std::string("#ffffff")) << "\" stroke=\"white\"/>\n";
+      const bool faint = !h.faint.empty() && h.faint[iy * nx + ix];
+      if (faint)
+        o << "<rect x=\"" << num(x) << "\" y=\"" << num(y) << "\" width=\"" << num(cw) << "\" height=\"" << num(chh)
+          << "\" fill=\"url(#ns)\" stroke=\"none\"/>\n";
       if (std::isfinite(v) && cw > 28 && chh > 12)
         o << "<text x=\"" << num(x + cw / 2) << "\" y=\"" << num(y + chh / 2 + 4) << "\" text-anchor=\"middle\" fill=\""
-          << (t > 0.6 ? "black" : "white") << "\">" << short_number(v) << "</text>\n";
+          << (t > 0.6 ? "black" : "white") << "\">" << (faint ? "(" : "") << short_number(v) << (faint ? ")" : "")
+          << "</text>\n";
     }
+  // The contour between regions: cell edges whose two sides differ.
+  if (!h.region.empty()) {
+    auto reg = [&](std::size_t ix, std::size_t iy) { return h.region[iy * nx + ix]; };
+    for (std::size_t iy = 0; iy < ny; ++iy)
+      for (std::size_t ix = 0; ix < nx; ++ix) {
+        const double x = L + cw * double(ix), y = T + ph - chh * double(iy + 1);
+        if (ix + 1 < nx && reg(ix, iy) != reg(ix + 1, iy))
+          o << "<line x1=\"" << num(x + cw) << "\" y1=\"" << num(y) << "\" x2=\"" << num(x + cw) << "\" y2=\""
+            << num(y + chh) << "\" stroke=\"#d62728\" stroke-width=\"3\"/>\n";
+        if (iy + 1 < ny && reg(ix, iy) != reg(ix, iy + 1))
+          o << "<line x1=\"" << num(x) << "\" y1=\"" << num(y) << "\" x2=\"" << num(x + cw) << "\" y2=\"" << num(y)
+            << "\" stroke=\"#d62728\" stroke-width=\"3\"/>\n";
+      }
+  }
   o << "<rect x=\"" << num(L) << "\" y=\"" << num(T) << "\" width=\"" << num(pw) << "\" height=\"" << num(ph)
     << "\" fill=\"none\" stroke=\"black\"/>\n";
   for (std::size_t ix = 0; ix < nx; ++ix)
@@ -283,7 +309,10 @@ std::string render_heatmap_svg(const HeatmapSpec& h) {
   for (std::size_t iy = 0; iy < ny; ++iy)
     o << "<text x=\"" << num(L - 6) << "\" y=\"" << num(T + ph - chh * (double(iy) + 0.5) + 4)
       << "\" text-anchor=\"end\">" << escape(h.y_ticks[iy]) << "</text>\n";
-  axis_labels(o, h.x_label, h.y_label, L + pw / 2, H - 12, T + ph / 2);
+  axis_labels(o, h.x_label, h.y_label, L + pw / 2, H - (h.footnote.empty() ? 12 : 30), T + ph / 2);
+  if (!h.footnote.empty())
+    o << "<text x=\"" << num(L + pw / 2) << "\" y=\"" << num(H - 8) << "\" text-anchor=\"middle\" font-size=\"11\">"
+      << escape(h.footnote) << "</text>\n";
   // Colour bar: 32 steps, labelled at its ends and middle.
   const double bx = L + pw + 18, bw = 16;
   for (int k = 0; k < 32; ++k) {

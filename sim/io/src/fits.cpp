@@ -4,6 +4,8 @@
 #include <fitsio.h>
 
 #include <cctype>
+#include <cmath>
+#include <set>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -183,9 +185,26 @@ std::string decode_scenario_cards(const std::vector<std::string>& cards) {
   return out;
 }
 
-void write_fits(const fs::path& path, const ImageF& image, const FrameMeta& meta) {
+namespace {
+
+// A standard keyword card; InputError when the key is not a plain FITS keyword or one write_fits sets itself.
+void check_keyword(const fs::path& p, const FitsKeyword& k) {
+  static const std::set<std::string> own{"SIMPLE", "BITPIX", "NAXIS", "NAXIS1", "NAXIS2", "NAXIS3", "EXTEND",
+                                         "BZERO", "BSCALE", "EXPTIME", "GAIN", "RDNOISE", "SATURATE", "BUNIT",
+                                         "ADCBITS", "SEED", "FRAME", "XORIGIN", "YORIGIN", "DATE", "CREATOR",
+                                         "PIXCONV", "END", "HISTORY", "COMMENT"};
+  bool ok = !k.key.empty() && k.key.size() <= 8;
+  for (unsigned char c : k.key) ok = ok && ((c >= 'A' && c <= 'Z') || std::isdigit(c) || c == '-' || c == '_');
+  if (!ok) fail(p, "keyword '" + k.key + "': FITS keywords are 1-8 characters A-Z, 0-9, '-', '_'");
+  if (own.count(k.key)) fail(p, "keyword '" + k.key + "' is written by starsim itself");
+  if (k.text.empty() && !std::isfinite(k.number)) fail(p, "keyword '" + k.key + "': not a finite number");
+}
+
+void write_fits_impl(const fs::path& path, const std::vector<const ImageF*>& planes, const FrameMeta& meta) {
+  const ImageF& image = *planes.front();
   detail::check_adc_bits(path, meta.adc_bits);
   if (meta.adc_bits > 0) detail::check_dn_integers(path, image, meta.adc_bits);
+  for (const auto& k : meta.keywords) check_keyword(path, k);
   const std::size_t n = image.size();
   const std::string date = detail::file_date(meta);
 
@@ -212,12 +231,14 @@ void write_fits(const fs::path& path, const ImageF& image, const FrameMeta& meta
         fits_clear_errmsg();
       }
     } closer{f};
-    long naxes[2] = {image.width(), image.height()};
+    long naxes[3] = {image.width(), image.height(), long(planes.size())};
     // FITS stores NAXIS1 (x) fastest, rows from the first: exactly Image's row-major layout.
     if (meta.adc_bits == 0) {
-      std::vector<float> b(image.data(), image.data() + n);  // CFITSIO takes a non-const buffer
-      fits_create_img(f, FLOAT_IMG, 2, naxes, &status);
-      fits_write_img(f, TFLOAT, 1, LONGLONG(n), b.data(), &status);
+      std::vector<float> b;  // CFITSIO takes a non-const buffer
+      b.reserve(n * planes.size());
+      for (const ImageF* p : planes) b.insert(b.end(), p->data(), p->data() + n);
+      fits_create_img(f, FLOAT_IMG, planes.size() > 1 ? 3 : 2, naxes, &status);
+      fits_write_img(f, TFLOAT, 1, LONGLONG(b.size()), b.data(), &status);
     } else if (meta.adc_bits <= 8) {
       std::vector<unsigned char> b(image.data(), image.data() + n);
       fits_create_img(f, BYTE_IMG, 2, naxes, &status);
@@ -252,6 +273,10 @@ void write_fits(const fs::path& path, const ImageF& image, const FrameMeta& meta
     write_string(f, "PIXCONV", kPixelConvention, "pixel convention", &status);
     fits_write_comment(f, "Image row y=0 is the first FITS row: FITS pixel (x+1, y+1) = image(x, y).", &status);
     for (const auto& [k, v] : meta.extras) fits_write_record(f, extra_card(path, k, v).c_str(), &status);
+    for (const auto& k : meta.keywords) {
+      if (k.text.empty()) write_number(f, k.key.c_str(), k.number, k.comment.c_str(), &status);
+      else write_string(f, k.key.c_str(), k.text, k.comment.c_str(), &status);
+    }
     const auto cards = encode_scenario_cards(meta.scenario);
     if (!cards.empty()) {
       fits_write_comment(f, "Scenario TOML follows as HISTORY cards: 'SCN ' starts a line, 'SCN+'", &status);
@@ -267,6 +292,24 @@ void write_fits(const fs::path& path, const ImageF& image, const FrameMeta& meta
   }
   if (data_end <= 0 || std::size_t(data_end) > mem.size) fail(path, "cannot write: CFITSIO produced no complete file");
   write_bytes_atomic(path, {static_cast<const unsigned char*>(mem.p), std::size_t(data_end)});
+}
+
+}  // namespace
+
+void write_fits(const fs::path& path, const ImageF& image, const FrameMeta& meta) {
+  write_fits_impl(path, {&image}, meta);
+}
+
+void write_fits_planes(const fs::path& path, const std::vector<ImageF>& planes, const FrameMeta& meta) {
+  if (planes.empty()) fail(path, "no image plane to write");
+  if (meta.adc_bits != 0) fail(path, "image planes are written as float data (adc_bits 0)");
+  std::vector<const ImageF*> p;
+  for (const ImageF& im : planes) {
+    if (im.width() != planes[0].width() || im.height() != planes[0].height())
+      fail(path, "image planes of different sizes");
+    p.push_back(&im);
+  }
+  write_fits_impl(path, p, meta);
 }
 
 FrameFile read_fits(const fs::path& path) {

@@ -286,11 +286,9 @@ PsfSpec load_psf(const ParamTable& t, const Scenario& s, const std::string& base
   p.table_samples_per_scale = table_samples(t);
 
   if (t.has_table("field")) {
-    if (p.model != PsfModel::Gaussian || p.gaussian.sigma_x_px != p.gaussian.sigma_y_px)
-      t.fail("field", "field dependence is modelled for a circular gaussian PSF (sigma_px or fwhm_px)");
     const ParamTable f = t.sub("field");
     auto& fp = p.field;
-    fp.base_sigma_px = p.gaussian.sigma_x_px;
+    fp.base_sigma_px = p.model == PsfModel::Gaussian ? p.gaussian.sigma_x_px : 1.0;  // others: their own width
     fp.curvature_px_per_deg2 = f.get_double("curvature_px_per_deg2", fp.curvature_px_per_deg2);
     fp.astigmatism_px_per_deg2 = f.get_double("astigmatism_px_per_deg2", fp.astigmatism_px_per_deg2);
     fp.coma_px_per_deg = f.get_double("coma_px_per_deg", fp.coma_px_per_deg);
@@ -388,7 +386,7 @@ StarSpec load_star(const ParamTable& t, std::int64_t id, const Scenario& s, cons
 const std::vector<std::string>& all_sections() {
   static const std::vector<std::string> s{"scene",     "camera", "photometry", "psf",          "detector", "render",
                                           "output",    "star",   "microstep",  "centroid",     "compensation",
-                                          "report",    "sweep",  "regress"};
+                                          "report",    "sweep",  "regress",    "fieldgrid"};
   return s;
 }
 

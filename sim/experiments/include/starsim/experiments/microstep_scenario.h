@@ -33,6 +33,7 @@
 #include "starsim/analysis/centroid_factory.h"
 #include "starsim/analysis/compensation.h"
 #include "starsim/scene/overrides.h"
+#include "starsim/scene/param_table.h"
 #include "starsim/scene/scenario.h"
 
 namespace starsim::experiments {
@@ -159,6 +160,14 @@ MicrostepScenario load_microstep_scenario(const std::string& path, const std::ve
 MicrostepScenario parse_microstep_scenario(const std::string& text, const std::string& file_name,
                                            const std::string& base_dir = ".",
                                            const std::vector<scene::Override>& overrides = {});
+
+// The sections above read from `root` (for drivers built on the micro-step
+// runs, e.g. study/fieldgrid.h). runs_from_file = false: [[microstep.run]] is
+// refused (the driver makes its runs) and [report] is not read. The caller
+// reads its own sections, then calls root.check_unused().
+MicrostepScenario parse_microstep_tables(const scene::ParamTable& root, const std::string& text,
+                                         const std::string& file_name, const std::string& base_dir,
+                                         bool runs_from_file);
 
 // The embedded paper scenario (scenarios/paper/hu2017.toml, compiled in).
 MicrostepScenario default_microstep_scenario(const std::vector<scene::Override>& overrides = {});

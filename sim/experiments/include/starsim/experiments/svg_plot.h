@@ -37,6 +37,11 @@ struct HeatmapSpec {
   std::vector<std::string> x_ticks, y_ticks;
   std::vector<double> z;
   int width_px = 640, height_px = 440;
+  // Optional, one entry per cell (empty: unused):
+  std::vector<char> faint;   // 1: not significant: hatched, value in parentheses
+  std::vector<char> region;  // a thick contour is drawn between cells of different region
+  std::string footnote;      // one line under the plot (what the marks mean)
+  std::optional<double> z_min, z_max;  // colour range (values beyond take the end colour); unset: data range
 };
 std::string render_heatmap_svg(const HeatmapSpec& h);
 

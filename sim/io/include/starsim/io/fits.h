@@ -31,6 +31,11 @@ namespace starsim::io {
 // [0, 2^adc_bits - 1], or adc_bits is outside 0..16.
 void write_fits(const std::filesystem::path& path, const ImageF& image, const FrameMeta& meta);
 
+// Float planes of one size as a cube (NAXIS3 = planes.size(), BITPIX -32;
+// one plane: a 2-D image), same keywords as write_fits (meta.adc_bits must be 0).
+// meta.keywords may name the planes (e.g. PLANE1 = 'before').
+void write_fits_planes(const std::filesystem::path& path, const std::vector<ImageF>& planes, const FrameMeta& meta);
+
 // Reads the first image HDU with data (primary, or an extension such as a
 // tile-compressed image) as float, BZERO/BSCALE applied. A 3-D cube with one
 // plane is accepted. meta from the keywords above (EXPOSURE is accepted for

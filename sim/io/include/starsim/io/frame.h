@@ -37,6 +37,16 @@ namespace starsim::io {
 inline constexpr const char* kPixelConvention =
     "0-based, pixel centre at integer, x=column, y=row; FITS pixel = x+1";
 
+// A standard FITS keyword written as given (e.g. a WCS: CTYPE1, CRVAL1, ...):
+// a number when `text` is empty, else the string `text`.
+struct FitsKeyword {
+  std::string key;  // 1-8 characters A-Z 0-9 - _
+  double number = 0.0;
+  std::string text;
+  std::string comment;
+  bool operator==(const FitsKeyword&) const = default;
+};
+
 struct FrameMeta {
   std::optional<double> exposure_s;     // exposure time, s
   std::optional<double> gain_e_per_dn;  // conversion gain, e-/DN (FITS GAIN is e-/ADU)
@@ -49,6 +59,7 @@ struct FrameMeta {
   std::string scenario;                 // full scenario TOML text
   std::string date_utc;                 // "YYYY-MM-DDThh:mm:ss"; empty: SOURCE_DATE_EPOCH if set, else no date
   std::map<std::string, std::string> extras;  // free key/value provenance
+  std::vector<FitsKeyword> keywords;          // FITS only: standard keywords (WCS), after the others
   bool operator==(const FrameMeta&) const = default;
 };
 

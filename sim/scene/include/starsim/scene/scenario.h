@@ -40,7 +40,7 @@ struct PsfSpec {
   std::shared_ptr<const ImageD> table;    // tabulated: the loaded samples
   optics::TabulatedParams tabulated;
   std::string table_file;                 // tabulated: where the samples came from
-  bool field_dependent = false;           // [psf.field] given (circular gaussian only)
+  bool field_dependent = false;           // [psf.field] given (any model: optics/field_stretch.h)
   optics::FieldPsfParams field;
   optics::QuadratureParams quadrature;    // accuracy knob (numeric models)
   int table_samples_per_scale = 0;        // accuracy knob; 0 = the model's default

@@ -50,11 +50,11 @@ endforeach()
 
 # `starsim regress`: perturbations flagged, reruns with other seeds pass,
 # --update round trip, JUnit XML, the lab example, requirements. The sanitizer
-# build skips the two cases that rerun the whole Table 1 study several times.
+# build skips the cases that rerun the whole Table 1 study or the field grid several times.
 if(STARSIM_SANITIZE)
   set(_regress_cases update junit lab require)
 else()
-  set(_regress_cases perturb reruns update junit lab require)
+  set(_regress_cases perturb reruns fieldgrid update junit lab require)
 endif()
 foreach(_t ${_regress_cases})
   add_test(NAME "cli: regress: ${_t}"

@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <mutex>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -14,6 +16,7 @@
 #include <sstream>
 
 #include "starsim/core/error.h"
+#include "starsim/core/memory_hook.h"
 
 namespace starsim {
 namespace {
@@ -78,10 +81,14 @@ struct Limit {
   const char* name = "physical memory";
 };
 
+std::atomic<void (*)()> g_before_check{nullptr};  // memory_hook.h
+std::once_flag g_before_once;
+
 // The memory this process may still allocate: the smallest of RAM, what the
 // address-space / data rlimits leave above its current virtual size, and what
 // its cgroup leaves.
 Limit memory_limit() {
+  if (void (*hook)() = g_before_check.load()) std::call_once(g_before_once, hook);
   Limit l;
   const double phys = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
   if (phys > 0) l = {phys, "physical memory"};
@@ -117,6 +124,8 @@ const char* kind_of(mode_t m) {
 }
 
 }  // namespace
+
+void set_before_memory_check(void (*hook)()) { g_before_check.store(hook); }
 
 double memory_limit_bytes() { return memory_limit().bytes; }
 

@@ -56,6 +56,20 @@ void CameraParams::validate(const FrameSize& frame) const {
     require(std::isfinite(*pixel_pitch_m) && *pixel_pitch_m > 0, "pixel_pitch_m", "must be positive");
   if (principal_x_px) require(std::isfinite(*principal_x_px), "principal_x_px", "must be finite");
   if (principal_y_px) require(std::isfinite(*principal_y_px), "principal_y_px", "must be finite");
+  if (illumination == Illumination::Table) {
+    const auto& t = illumination_table;
+    require(t.size() >= 2, "illumination_table", "give at least 2 (field height deg, factor) pairs");
+    require(t[0].first == 0.0, "illumination_table", "the first field height must be 0 deg");
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      require(std::isfinite(t[i].second) && t[i].second > 0.0 && t[i].second <= 1.0, "illumination_table",
+              "factors must be in (0, 1], got " + std::to_string(t[i].second) + " at pair " + std::to_string(i + 1));
+      require(std::isfinite(t[i].first) && t[i].first < 90.0, "illumination_table",
+              "field heights must be below 90 deg");
+      if (i > 0)
+        require(t[i].first > t[i - 1].first, "illumination_table",
+                "field heights must increase (pair " + std::to_string(i + 1) + ")");
+    }
+  }
   require(std::isfinite(k1), "k1", "must be finite");
   require(std::isfinite(k2), "k2", "must be finite");
   // The distortion must be invertible out to the farthest frame corner.
@@ -111,6 +125,14 @@ double Camera::field_height_deg_at(double x_px, double y_px) const {
 
 double Camera::relative_illumination(double field_x_deg, double field_y_deg) const {
   if (p_.illumination == CameraParams::Illumination::None) return 1.0;
+  if (p_.illumination == CameraParams::Illumination::Table) {
+    const auto& t = p_.illumination_table;
+    const double H = field_height_deg(field_x_deg, field_y_deg);
+    if (H >= t.back().first) return t.back().second;
+    const auto hi = std::upper_bound(t.begin(), t.end(), H, [](double h, const auto& e) { return h < e.first; });
+    const auto lo = hi - 1;
+    return lo->second + (hi->second - lo->second) * (H - lo->first) / (hi->first - lo->first);
+  }
   const double X = std::tan(field_x_deg * kDeg), Y = std::tan(field_y_deg * kDeg);
   const double q = 1.0 + X * X + Y * Y;  // 1 / cos^2 H
   return 1.0 / (q * q);

@@ -36,6 +36,7 @@
 #include "starsim/render/render_job.h"
 #include "starsim/scene/overrides.h"
 #include "starsim/scene/scenario.h"
+#include "starsim/core/memory_hook.h"
 #include "starsim/study/fieldgrid.h"
 #include "starsim/study/sweep.h"
 #include "starsim/study/sweep_run.h"
@@ -353,9 +354,11 @@ int main(int argc, char** argv) {
   try {
     starsim::cli::OverrideArgs override_args{unsets, sets};
     const std::vector<starsim::scene::Override> overrides = override_args.parsed();
-    // Commands that write frames load the image plugin before their memory checks.
+    // Commands that write frames load the image plugin before their first
+    // memory check (its libraries count against RLIMIT_AS), not before: input
+    // refused earlier never pays for the load.
     if ((*render && !print_default) || (*micro && !micro_frames.empty() && micro_frames != "fits"))
-      starsim::io::preload_image_plugin();
+      starsim::set_before_memory_check([] { starsim::io::preload_image_plugin(); });
     if (*render) {
       if (print_default) {
         std::cout << starsim::scene::default_scenario_text();

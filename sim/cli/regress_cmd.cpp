@@ -64,6 +64,9 @@ Suite load_suite(const std::vector<std::string>& files, const std::vector<scene:
     }
     s.specs.push_back(load_regress(f, overrides));
     const auto& spec = s.specs.back();
+    if (shard && spec.fieldgrid)
+      throw InputError(spec.file + ": a field-grid study runs whole, not as shards: run it with `starsim regress " +
+                       spec.file + "`");
     s.plans.push_back(shard ? plan_regress(spec, shard_points(*shard, offset, spec.sweep.replicates))
                             : plan_regress(spec));
     offset += s.plans.back().tasks.size();

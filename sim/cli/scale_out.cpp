@@ -220,6 +220,10 @@ int regress_scale_out(const std::vector<std::string>& given, const OverrideArgs&
                                      "--junit FILE writes it as XML)");
   // Baselines checked now, on the login node, as the merge will.
   const Suite suite = load_suite(files, ov.parsed(), update ? BaselineUse::Update : BaselineUse::Compare);
+  for (const auto& spec : suite.specs)
+    if (spec.fieldgrid)
+      throw InputError(spec.file + ": a field-grid study runs whole, not as a Slurm array: run it with `starsim "
+                       "regress " + spec.file + "`");
   const Studies st = of_suite(suite);
   std::vector<std::string> args{"regress"};
   for (const auto& f : files) args.push_back(f);

@@ -61,6 +61,19 @@ def test_perturb():
         print(f"perturb: {what} ({s}): exit {r.returncode}, {flagged} rows in the table")
 
 
+def test_fieldgrid():
+    study = os.path.join(SRC, "scenarios", "regress", "fieldgrid.toml")
+    r = run(["regress", study, "--set", "scene.seed=11"])
+    check(r.returncode == 0 and "PASS fieldgrid" in r.stdout, f"fieldgrid: rerun with seed 11: exit {r.returncode}: "
+          f"{r.stdout[-400:]}{r.stderr[-300:]}")
+    r = run(["regress", study, "--set", "psf.field.coma_px_per_deg=0.035"])
+    check(r.returncode == 3 and "FAIL fieldgrid" in r.stdout, f"fieldgrid: coma +0.005 px/deg: exit {r.returncode}")
+    r = run(["regress", study, "--shard", "1/2", "--out", os.path.join(WORK, "shard")])
+    check(r.returncode == 2 and "runs whole" in r.stderr and len(r.stderr.strip().splitlines()) == 1,
+          f"fieldgrid: --shard: exit {r.returncode}: {r.stderr}")
+    print("fieldgrid: a rerun with another seed passes, 0.005 px/deg more coma fails (exit 3), --shard is refused")
+
+
 def test_reruns():
     for seed in (1, 99, 123456789):
         r = run(["regress", table1(), "--set", f"scene.seed={seed}"])
@@ -155,7 +168,7 @@ def test_require():
     print("require: a failed requirement exits 3 and is named")
 
 
-TESTS = {"perturb": test_perturb, "reruns": test_reruns, "update": test_update, "junit": test_junit,
+TESTS = {"perturb": test_perturb, "fieldgrid": test_fieldgrid, "reruns": test_reruns, "update": test_update, "junit": test_junit,
          "lab": test_lab, "require": test_require}
 
 

@@ -188,6 +188,39 @@ TEST_CASE("cos^4 relative illumination scales a star's flux by cos^4 of its fiel
                     Catch::Contains("'camera.relative_illumination'") && Catch::Contains("cos4"));
 }
 
+TEST_CASE("a relative illumination table is interpolated linearly in field height and held beyond its end",
+          "[render]") {
+  std::string text = kScene;
+  text.replace(text.find("[camera]\n"), 9, "[camera]\nrelative_illumination = [[0.0, 1.0], [2.0, 0.9], [4.0, 0.7]]\n");
+  const render::Scene plain(scene::parse_scenario(kScene, "test.toml"));
+  const render::Scene lit(scene::parse_scenario(text, "test.toml"));
+  const auto& cam = lit.camera();
+  CHECK(cam.relative_illumination(0.0, 0.0) == 1.0);
+  CHECK(cam.relative_illumination(1.0, 0.0) == Approx(0.95).epsilon(1e-12));
+  CHECK(cam.relative_illumination(0.0, -3.0) == Approx(0.8).epsilon(1e-12));
+  CHECK(cam.relative_illumination(10.0, 10.0) == 0.7);
+  for (std::size_t i = 0; i < plain.stars().size(); ++i) {
+    const auto& a = plain.stars()[i];
+    CHECK(lit.stars()[i].electrons / a.electrons ==
+          Approx(cam.relative_illumination(a.field_x_deg, a.field_y_deg)).epsilon(1e-12));
+  }
+  auto error_of = [&](const std::string& table) {
+    std::string t = kScene;
+    t.replace(t.find("[camera]\n"), 9, "[camera]\nrelative_illumination = " + table + "\n");
+    try {
+      scene::parse_scenario(t, "test.toml");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  CHECK_THAT(error_of("[[0.0, 1.0], [3.0, 0.9], [2.0, 0.8]]"),
+             Catch::Contains("'camera.relative_illumination'") && Catch::Contains("increase"));
+  CHECK_THAT(error_of("[[0.0, 1.0], [3.0, 1.5]]"), Catch::Contains("(0, 1]"));
+  CHECK_THAT(error_of("[[1.0, 1.0], [3.0, 0.9]]"), Catch::Contains("must be 0 deg"));
+  CHECK_THAT(error_of("[[0.0, 1.0]]"), Catch::Contains("at least 2"));
+}
+
 TEST_CASE("The banded parallel render equals the detector applied to the full-frame expected image",
           "[render]") {
   const render::Scene sc(scene::parse_scenario(kScene, "test.toml"));

@@ -70,11 +70,18 @@ optics::CameraParams load_camera(const ParamTable& t, detector::SensorParams& se
   c.principal_y_px = t.opt_double_in("principal_y_px", -kMaxPositionPx, kMaxPositionPx, "px");
   c.k1 = t.get_double("k1", 0.0);
   c.k2 = t.get_double("k2", 0.0);
-  c.illumination = t.get_choice("relative_illumination", "none", {"none", "cos4"}) == "cos4"
-                       ? optics::CameraParams::Illumination::Cos4
-                       : optics::CameraParams::Illumination::None;
+  if (t.opt_array("relative_illumination")) {  // a table of (field height deg, factor)
+    c.illumination = optics::CameraParams::Illumination::Table;
+    c.illumination_table = *t.opt_pairs("relative_illumination");
+  } else {
+    c.illumination = t.get_choice("relative_illumination", "none", {"none", "cos4"}) == "cos4"
+                         ? optics::CameraParams::Illumination::Cos4
+                         : optics::CameraParams::Illumination::None;
+  }
   validate_in([&] { c.validate(sensor.size()); }, t,
-              {{"focal_length_m", "focal_length_mm"}, {"pixel_pitch_m", "pixel_pitch_um"}});
+              {{"focal_length_m", "focal_length_mm"},
+               {"pixel_pitch_m", "pixel_pitch_um"},
+               {"illumination_table", "relative_illumination"}});
   return c;
 }
 

@@ -16,6 +16,7 @@
 #include "starsim/analysis/compensation_series.h"
 #include "starsim/core/error.h"
 #include "starsim/core/experiment.h"
+#include "starsim/core/rng.h"
 #include "starsim/scene/param_table.h"
 #include "fieldgrid_detail.h"
 
@@ -257,7 +258,12 @@ std::vector<GridRun> plan_fieldgrid_runs(const FieldGridScenario& s) {
 
 FieldGridExperiment::FieldGridExperiment(FieldGridScenario s, Monitor monitor)
     : s_(std::move(s)), runs_(plan_fieldgrid_runs(s_)), monitor_(std::move(monitor)),
-      done_(std::make_shared<std::atomic<std::uint64_t>>(0)) {}
+      done_(std::make_shared<std::atomic<std::uint64_t>>(0)) {
+  for (int r = 0; r < s_.grid.replicates; ++r) {
+    replicate_.push_back(s_.ms);
+    if (r > 0) replicate_.back().base.seed = derive_seed(s_.ms.base.seed, "replicate=" + std::to_string(r));
+  }
+}
 
 std::vector<std::string> FieldGridExperiment::plan() const {
   std::vector<std::string> out;
@@ -273,7 +279,7 @@ std::uint64_t FieldGridExperiment::positions_to_simulate() const {
 experiments::MeasuredRun FieldGridExperiment::run(std::size_t task) const {
   const std::uint64_t total = positions_to_simulate();
   const experiments::PositionTick tick = [&] { monitor_.progress("positions", done_->fetch_add(1) + 1, total); };
-  return experiments::simulate_run(s_.ms, runs_[task].spec, tick);
+  return experiments::simulate_run(replicate_[std::size_t(runs_[task].replicate)], runs_[task].spec, tick);
 }
 
 namespace {
@@ -452,6 +458,29 @@ FieldGridResults FieldGridExperiment::reduce(std::vector<experiments::MeasuredRu
     }
     return cell_statistics(vb, va);
   };
+  for (std::size_t r = 0; r < R; ++r)
+    for (int a = 0; a < 2; ++a)
+      for (std::size_t k = 0; k < ncombo; ++k)
+        for (GridMetric m : {GridMetric::StdDx, GridMetric::Rms, GridMetric::Sigma}) {
+          if (m != GridMetric::StdDx && !(cs[k].policy == "none" || position_domain(cs[k].method))) continue;
+          const auto [b, af] = m == GridMetric::StdDx ? std::pair{&Values::std_b, &Values::std_a}
+                               : m == GridMetric::Rms ? std::pair{&Values::rms_b, &Values::rms_a}
+                                                      : std::pair{&Values::sig_b, &Values::sig_a};
+          ReplicateMean rm;
+          rm.replicate = int(r);
+          rm.axis = a == 0 ? Axis::X : Axis::Y;
+          rm.policy = cs[k].policy;
+          rm.method = cs[k].method;
+          rm.metric = m;
+          for (std::size_t cell = 0; cell < ncell; ++cell) {
+            const Values& v = values[((r * 2 + std::size_t(a)) * ncell + cell) * ncombo + k];
+            rm.before += v.*b;
+            rm.after += v.*af;
+          }
+          rm.before /= double(ncell);
+          rm.after /= double(ncell);
+          out.replicate_means.push_back(std::move(rm));
+        }
   for (int iy = 0; iy < p.ny; ++iy)
     for (int ix = 0; ix < p.nx; ++ix)
       for (int a = 0; a < 2; ++a)

@@ -168,6 +168,38 @@ RegressSpec load_regress(const std::string& path, const std::vector<scene::Overr
   }
   std::vector<scene::Override> all = file_ov;
   all.insert(all.end(), overrides.begin(), overrides.end());
+  // A field-grid study: regress.study names a scenario with [fieldgrid].
+  if (study) {
+    fs::path sp(*study);
+    if (sp.is_relative()) sp = fs::path(dir) / sp;
+    const std::string sf = sp.lexically_normal().string();
+    bool grid = false;
+    try {
+      grid = scene::parse_toml(scene::read_scenario_text(sf), sf).contains("fieldgrid");
+    } catch (const InputError& e) {
+      rt->fail("study", e.what());
+    }
+    if (grid) {
+      if (root.has_table("sweep")) rt->fail("study", "this file has its own [sweep]: remove one of the two");
+      try {
+        auto g = std::make_shared<FieldGridScenario>(load_fieldgrid_scenario(sf, all));
+        if (replicates) g->grid.replicates = *replicates;
+        s.fieldgrid = g;
+      } catch (const InputError& e) {
+        rt->fail("study", e.what());
+      }
+      root.check_unused();
+      s.command_line_overrides = overrides.size();
+      s.sweep.overrides = all;  // as for a sweep: the file's, then the command line's
+      // The hash: the grid scenario file's text, replicates and the study file's overrides (not the command line's).
+      std::string h = scene::read_scenario_text(sf) + "\x1freplicates=" + std::to_string(s.fieldgrid->grid.replicates);
+      for (const auto& o : file_ov) h += "\x1f" + o.origin();
+      char b[24];
+      std::snprintf(b, sizeof b, "%016llx", (unsigned long long)derive_seed(0xf1e1d6ULL, h));
+      s.study_hash = b;
+      return s;
+    }
+  }
   if (study) {
     if (root.has_table("sweep"))
       rt->fail("study", "this file has its own [sweep]: remove one of the two");
@@ -191,6 +223,13 @@ RegressSpec load_regress(const std::string& path, const std::vector<scene::Overr
 
 std::string regress_fingerprint(const RegressSpec& spec) {
   char b[24];
+  if (spec.fieldgrid) {
+    std::snprintf(b, sizeof b, "%016llx",
+                  (unsigned long long)derive_seed(0x5ba4d5ULL, spec.text + '\x1f' + spec.fieldgrid->ms.base.text +
+                                                                   "\x1freplicates=" +
+                                                                   std::to_string(spec.fieldgrid->grid.replicates)));
+    return b;
+  }
   std::snprintf(b, sizeof b, "%016llx",
                 (unsigned long long)derive_seed(0x5ba4d5ULL, spec.text + '\x1f' + sweep_fingerprint(spec.sweep) +
                                                                  "\x1freplicates=" +
@@ -232,7 +271,79 @@ Baseline baseline_from_results(const RegressSpec& spec, const SweepPlan& plan, c
   return b;
 }
 
+Baseline baseline_from_fieldgrid(const RegressSpec& spec, const FieldGridResults& r, const std::string& starsim_version) {
+  Baseline b = baseline_from_results(spec, SweepPlan{}, Table("results", {{"point", "", io::ColumnType::Integer},
+                                                                         {"run", "", io::ColumnType::Text},
+                                                                         {"axis", "", io::ColumnType::Text},
+                                                                         {"method", "", io::ColumnType::Text},
+                                                                         {"metric", "", io::ColumnType::Text},
+                                                                         {"unit", "", io::ColumnType::Text},
+                                                                         {"mean", "", io::ColumnType::Real},
+                                                                         {"stderr", "", io::ColumnType::Real},
+                                                                         {"n", "", io::ColumnType::Integer}}),
+                                     starsim_version);
+  b.replicates = spec.fieldgrid->grid.replicates;
+  // Mean and standard error over replicates of each grid mean, in the results' order.
+  struct Acc {
+    std::vector<double> v;
+  };
+  std::vector<std::pair<std::string, Acc>> order;  // key -> values
+  std::map<std::string, std::size_t> index;
+  auto push = [&](const std::string& policy, const std::string& method, analysis::Axis a, GridMetric m, double v) {
+    const std::string key = policy + '\x1f' + method + '\x1f' + analysis::axis_name(a) + '\x1f' + metric_name(m);
+    auto it = index.find(key);
+    if (it == index.end()) it = index.emplace(key, order.size()).first, order.push_back({key, {}});
+    order[it->second].second.v.push_back(v);
+  };
+  for (const auto& m : r.replicate_means) {
+    if (m.policy == "none") {
+      for (const char* pol : {"centre", "point", "field"}) push(pol, "none", m.axis, m.metric, m.before);
+    } else {
+      push(m.policy, m.method, m.axis, m.metric, m.after);
+    }
+  }
+  for (const auto& [key, acc] : order) {
+    BaselineRow row;
+    std::vector<std::string> f;
+    std::size_t start = 0;
+    for (std::size_t i = 0; i <= key.size(); ++i)
+      if (i == key.size() || key[i] == '\x1f') f.push_back(key.substr(start, i - start)), start = i + 1;
+    row.point = "grid";
+    row.run = f[0];
+    row.method = f[1];
+    row.axis = f[2];
+    row.metric = f[3] == "std_dx" ? "std_dx" : f[3] == "rms" ? "rms_error" : "sigma_error";
+    row.unit = "px";
+    const double n = double(acc.v.size());
+    double sum = 0;
+    for (double v : acc.v) sum += v;
+    row.mean = sum / n;
+    double ss = 0;
+    for (double v : acc.v) ss += (v - row.mean) * (v - row.mean);
+    row.stderr_ = acc.v.size() > 1 ? std::sqrt(ss / (n - 1) / n) : kNaN;
+    row.n = std::int64_t(acc.v.size());
+    b.rows.push_back(std::move(row));
+  }
+  return b;
+}
+
 SweepPlan plan_regress(const RegressSpec& spec, const std::function<bool(std::size_t)>& load) {
+  if (spec.fieldgrid) {  // no sweep points: the grid runs whole; requirements name policies as runs
+    for (const auto& req : spec.requirements) {
+      auto bad = [&](const std::string& key, const std::string& why) {
+        const auto it = req.at.find(key);
+        throw InputError((it != req.at.end() ? it->second : req.where + ": key 'regress.require." + key + "'") + ": " +
+                         why);
+      };
+      if (req.point != "*" && req.point != "grid") bad("point", "a field-grid study has the one point 'grid'");
+      if (req.run != "*" && req.run != "centre" && req.run != "point" && req.run != "field")
+        bad("run", "a field-grid study's runs are its policies: centre, point, field");
+      const auto& ms = spec.fieldgrid->methods;
+      if (req.method != "*" && req.method != "none" && std::find(ms.begin(), ms.end(), req.method) == ms.end())
+        bad("method", "'" + req.method + "' is not a method of the field grid");
+    }
+    return SweepPlan{};
+  }
   SweepPlan plan = plan_sweep(spec.sweep, load);
   if (load) return plan;
   for (const auto& req : spec.requirements) {
@@ -262,6 +373,7 @@ SweepPlan plan_regress(const RegressSpec& spec, const std::function<bool(std::si
 
 Baseline run_study(const RegressSpec& spec, const SweepPlan& plan, const std::string& starsim_version,
                    const Monitor& monitor) {
+  if (spec.fieldgrid) return baseline_from_fieldgrid(spec, compute_fieldgrid(*spec.fieldgrid, monitor), starsim_version);
   const SweepExperiment e(plan, monitor);
   std::atomic<std::uint64_t> done{0};
   const std::uint64_t total = plan.tasks.size();

@@ -11,7 +11,11 @@
 //   k2               1     0                r_d = r (1 + k1 r^2 + k2 r^4)
 //   illumination     -     None           relative illumination of the focal plane: None, or
 //                                         Cos4 = cos^4 H, the natural vignetting of a thin lens
-//                                         (Slater's cos^4 law; Kingslake, Optical System Design, ch. 6)
+//                                         (Slater's cos^4 law; Kingslake, Optical System Design, ch. 6),
+//                                         or Table: illumination_table, linear in H
+//   illumination_table deg, 1  -          (H, factor) pairs of a lens's measured or designed relative
+//                                         illumination: H from 0 increasing, factors in (0, 1],
+//                                         >= 2 pairs; beyond the last H its factor holds
 //
 // Field angles: a star at field angles (fx, fy) has direction
 // (tan fx, tan fy, 1) in the camera frame (+z the boresight, +x along image
@@ -31,6 +35,8 @@
 // to the camera when it is built, so the projection and the rendered frame
 // can never disagree.
 #include <optional>
+#include <utility>
+#include <vector>
 
 namespace starsim::optics {
 
@@ -48,8 +54,9 @@ struct CameraParams {
   std::optional<double> principal_y_px;
   double k1 = 0.0;
   double k2 = 0.0;
-  enum class Illumination { None, Cos4 };
+  enum class Illumination { None, Cos4, Table };
   Illumination illumination = Illumination::None;
+  std::vector<std::pair<double, double>> illumination_table;  // (field height deg, factor), Table only
 
   // The seed's camera: 18 deg FOV across its 2048 x 2048 px sensor, no distortion.
   static CameraParams seed_sensor() {
@@ -107,7 +114,8 @@ class Camera {
   //   tangential  = cos H / (f (1 + k1 t^2 + k2 t^4))              rad/px
   PlateScale plate_scale(double field_x_deg, double field_y_deg) const;
   // The factor on a star's flux at a field point: 1 (None), or
-  //   cos^4 H = 1 / (1 + tan^2 fx + tan^2 fy)^2   (Cos4).
+  //   cos^4 H = 1 / (1 + tan^2 fx + tan^2 fy)^2   (Cos4), or
+  //   the table interpolated linearly in H         (Table).
   double relative_illumination(double field_x_deg, double field_y_deg) const;
 
  private:

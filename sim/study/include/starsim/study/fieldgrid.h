@@ -16,7 +16,7 @@
 // | calibration_ny  | -    | 3                    | points at i = k (nx - 1) / (cnx - 1), corners and centre |
 // | field_degree    | -    | 2                    | degree D of the coefficients' polynomial in field position |
 // | field_basis     | -    | "total"              | "total": p^i q^j, i + j <= D; "tensor": i, j <= D |
-// | replicates      | -    | 4                    | Monte Carlo replicates (noise, turntable error); the sensor's fixed patterns are shared |
+// | replicates      | -    | 4                    | Monte Carlo replicates: each a new sensor (fixed patterns), noise and turntable error |
 // | start_ux        | px   | 0.1                  | sub-pixel x of every grid run's start          |
 // | start_uy        | px   | 0.3                  | sub-pixel y of every grid run's start          |
 // | cross_offsets   | px   | [0.125, 0.458, 0.792]| sub-pixel offsets across the motion of the 2-D model's calibration runs |
@@ -26,8 +26,10 @@
 // position and fourier2d (default: polynomial, sine, position, fourier2d);
 // "integrated" and a user's model are not used by the field grid.
 //
-// Runs of replicate r (run index, and so every random number, from the plan
-// order): at every grid point an x run (direction 0) and a y run (90) starting
+// Replicate r runs with scene seed S (r = 0) or derive_seed(S, "replicate=<r>") (as a
+// sweep's replicates do), so the Monte Carlo covers the sensor's fixed patterns
+// (PRNU, DSNU) as well as the noise and the turntable. Runs of replicate r (run
+// index, and so every noise draw within the replicate, from the plan order): at every grid point an x run (direction 0) and a y run (90) starting
 // at (start_ux, start_uy); at every calibration point, for fourier2d, one run
 // per cross offset along each axis (x runs at start_uy = offset, y runs at
 // start_ux = offset).
@@ -152,9 +154,19 @@ struct PolicySummary {
   double worst_ratio = 0;
 };
 
+// The grid mean (over all cells) of one policy x method x axis x metric in one replicate.
+struct ReplicateMean {
+  int replicate = 0;
+  analysis::Axis axis = analysis::Axis::X;
+  std::string policy, method;
+  GridMetric metric = GridMetric::StdDx;
+  double before = 0, after = 0;  // px
+};
+
 struct FieldGridResults {
   FieldGridScenario scenario;
   std::vector<CellResult> cells;  // iy, ix, axis, policy, method order
+  std::vector<ReplicateMean> replicate_means;  // replicate, axis, combo, metric order (regression baselines)
   std::vector<PolicySummary> summary;
   std::vector<GridFinding> findings;
   // The goal figure, headline method and metric: the reduction of the grid
@@ -178,6 +190,7 @@ class FieldGridExperiment {
 
  private:
   FieldGridScenario s_;
+  std::vector<experiments::MicrostepScenario> replicate_;  // s_.ms with each replicate's seed
   std::vector<GridRun> runs_;
   Monitor monitor_;
   std::shared_ptr<std::atomic<std::uint64_t>> done_;

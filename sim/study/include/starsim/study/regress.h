@@ -46,6 +46,13 @@
 // Exactly one of min, max, improvement_min_pct. Rows where the metric is
 // undefined (NaN: e.g. the true error of a step-domain method) are skipped; a
 // requirement matching no row is bad input.
+//
+// A field-grid study (fieldgrid.h): regress.study names a scenario with a
+// [fieldgrid] section. Its numbers are grid means over all cells, one per
+// policy x method x axis x metric (std_dx, rms_error, sigma_error), mean and
+// standard error over the grid's replicates: point "grid", run = the policy
+// (centre, point, field; each with the uncorrected numbers as method "none"),
+// so requirements name a policy as `run`. It runs whole (not as shards).
 #include <cstdint>
 #include <map>
 #include <string>
@@ -53,6 +60,7 @@
 
 #include "starsim/core/monitor.h"
 #include "starsim/io/table.h"
+#include "starsim/study/fieldgrid.h"
 #include "starsim/study/sweep.h"
 
 namespace starsim::study {
@@ -80,7 +88,8 @@ struct RegressSpec {
   std::string text;           // its text
   std::string name;           // its stem: "table1"
   std::string baseline_file;  // resolved path
-  SweepSpec sweep;            // with every override (file and command line)
+  SweepSpec sweep;            // with every override (file and command line); empty for a field grid
+  std::shared_ptr<const FieldGridScenario> fieldgrid;  // a field-grid study (every override applied), else null
   std::string study_hash;     // 16 hex digits: base text, axes, replicates, seeds, runs, the file's overrides
   std::size_t command_line_overrides = 0;
   std::vector<std::string> compare{"std_dx", "rms_error", "sigma_error"};
@@ -123,6 +132,8 @@ Baseline run_study(const RegressSpec& spec, const SweepPlan& plan, const std::st
                    const Monitor& monitor = {});
 Baseline baseline_from_results(const RegressSpec& spec, const SweepPlan& plan, const io::Table& results,
                                const std::string& starsim_version);
+Baseline baseline_from_fieldgrid(const RegressSpec& spec, const FieldGridResults& results,
+                                 const std::string& starsim_version);
 
 // The baseline file: TOML, one inline table per number, exact round trip
 // (shortest decimal that reads back to the same double; nan for NaN).

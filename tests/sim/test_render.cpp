@@ -10,6 +10,7 @@
 #include "starsim/detector/pixel_response.h"
 #include "starsim/optics/camera.h"
 #include "starsim/optics/gaussian.h"
+#include "starsim/core/error.h"
 #include "starsim/render/scene.h"
 #include "starsim/scene/scenario.h"
 

@@ -70,7 +70,14 @@ optics::CameraParams load_camera(const ParamTable& t, detector::SensorParams& se
   c.principal_y_px = t.opt_double_in("principal_y_px", -kMaxPositionPx, kMaxPositionPx, "px");
   c.k1 = t.get_double("k1", 0.0);
   c.k2 = t.get_double("k2", 0.0);
-  if (t.opt_array("relative_illumination")) {  // a table of (field height deg, factor)
+  // A law by name, or a table of (field height deg, factor) pairs.
+  bool named = true;
+  try {
+    (void)t.opt_string("relative_illumination");
+  } catch (const InputError&) {
+    named = false;  // not a string: read as a table (whose reader names what is wrong with it)
+  }
+  if (!named) {
     c.illumination = optics::CameraParams::Illumination::Table;
     c.illumination_table = *t.opt_pairs("relative_illumination");
   } else {

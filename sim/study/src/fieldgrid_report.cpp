@@ -1,4 +1,5 @@
 // Files of the field grid (fieldgrid.h): tables, FITS maps, heat maps, report.
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <limits>
@@ -139,8 +140,12 @@ void write_map_fits(const FieldGridResults& r, const std::vector<const CellResul
   io::write_fits_planes(path, planes, meta);
 }
 
+enum class MapKind { Before, After, Improvement };
+
+// before / after maps share one colour range per metric and axis: 0 .. the largest "before" of the grid.
 std::string heatmap_svg(const FieldGridResults& r, const std::vector<const CellResult*>& cells, GridMetric m,
-                        const std::string& policy, const std::string& method, Axis a, bool before) {
+                        const std::string& policy, const std::string& method, Axis a, MapKind kind, double z_top) {
+  const bool before = kind == MapKind::Before;
   const auto& s = r.scenario;
   const auto& p = s.grid;
   experiments::HeatmapSpec h;
@@ -155,17 +160,22 @@ std::string heatmap_svg(const FieldGridResults& r, const std::vector<const CellR
   for (int iy = 0; iy < p.ny; ++iy)
     for (int ix = 0; ix < p.nx; ++ix) {
       const MetricCell& mc = *cells[std::size_t(iy * p.nx + ix)]->metric(m);
-      h.z.push_back(before ? mc.before : 100.0 * mc.improvement);
-      if (!before) {
+      h.z.push_back(kind == MapKind::Before  ? mc.before
+                    : kind == MapKind::After ? mc.after
+                                             : 100.0 * mc.improvement);
+      if (kind == MapKind::Improvement) {
         h.faint.push_back(mc.significant == 0);
         any_faint = any_faint || mc.significant == 0;
         const bool helps = mc.significant == 1 ? mc.change > 0 : (mc.significant == 0 ? false : mc.after / mc.before < 0.98);
         h.region.push_back(helps ? 1 : 0);
       }
     }
-  if (before) {
-    h.title = metric_label(m) + " along " + an + ", uncorrected";
+  if (kind != MapKind::Improvement) {
+    h.title = metric_label(m) + " along " + an + (before ? ", uncorrected" : ", after " + policy + " " + method);
     h.z_label = metric_label(m) + " (px)";
+    h.z_min = 0.0;
+    h.z_max = z_top;
+    h.footnote = "colours from 0 to the largest uncorrected value (shared by the before and after maps)";
   } else {
     h.title = metric_label(m) + " along " + an + ": improvement, " + policy + " " + method;
     h.z_label = "improvement (%), colours clipped to +-100";
@@ -234,11 +244,23 @@ std::string write_fieldgrid_files(const FieldGridResults& r, io::OutputDir& out)
         const std::string name = policy == "none" ? std::string("none_") + metric_name(m) + "_" + an
                                                   : policy + "_" + method + "_" + metric_name(m) + "_" + an;
         write_map_fits(r, cells, m, policy, method, a, out.path("maps/" + name + ".fits"));
-        if (m != M) continue;
-        const std::string svg = heatmap_svg(r, cells, m, policy, method, a, policy == "none");
-        const std::string plot = policy == "none" ? std::string("before_") + metric_name(m) + "_" + an : name;
-        io::write_text_atomic(out.path("plots/" + plot + ".svg"), svg);
-        io::write_bytes_atomic(out.path("plots/" + plot + ".png"), io::svg_to_png(svg));
+        // PNG heat maps: the uncorrected map of every metric; for the headline method after and
+        // improvement in every metric; for the other methods the improvement in the headline metric.
+        double top = 0;
+        for (const CellResult* c : cells) top = std::max(top, c->metric(m)->before);
+        auto plot = [&](const std::string& file, MapKind kind) {
+          const std::string svg = heatmap_svg(r, cells, m, policy, method, a, kind, top);
+          io::write_text_atomic(out.path("plots/" + file + ".svg"), svg);
+          io::write_bytes_atomic(out.path("plots/" + file + ".png"), io::svg_to_png(svg));
+        };
+        if (policy == "none") {
+          plot(std::string("before_") + metric_name(m) + "_" + an, MapKind::Before);
+        } else if (method == s.grid.method) {
+          plot(name, MapKind::Improvement);
+          plot(name + "_after", MapKind::After);
+        } else if (m == M) {
+          plot(name, MapKind::Improvement);
+        }
       }
     }
   }

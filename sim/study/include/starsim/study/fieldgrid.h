@@ -206,8 +206,11 @@ FieldGridResults compute_fieldgrid(const FieldGridScenario& s, const Monitor& mo
 // | summary.csv                            | PolicySummary rows                                |
 // | findings.csv                           | kind, axis, text                                  |
 // | maps/POLICY_METHOD_METRIC_AXIS.fits    | float planes before, after, improvement, significant (1/0, NaN unknown); field-angle axes |
-// | plots/before_METRIC_AXIS.png/.svg      | the uncorrected error, headline metric            |
-// | plots/POLICY_METHOD_METRIC_AXIS.png/.svg | improvement of each policy (headline method), non-significant cells marked, the helps / not contour |
+// | plots/before_METRIC_AXIS.png/.svg      | the uncorrected error, every metric               |
+// | plots/POLICY_METHOD_METRIC_AXIS.png/.svg | improvement: the headline method in every metric, the others in |
+// |                                        | the headline metric; non-significant cells hatched, the contour |
+// |                                        | of the cells it helps                             |
+// | plots/POLICY_METHOD_METRIC_AXIS_after.png/.svg | the corrected error, headline method, every metric |
 // | scenario.toml                          | the scenario text                                 |
 std::string write_fieldgrid_files(const FieldGridResults& r, io::OutputDir& out);
 

@@ -7,7 +7,7 @@
 #   SECONDS_PER_TARGET  fuzzing time of each target (default 15)
 #   BUILD_DIR           build folder (default build-fuzz in the repository root)
 # Environment:
-#   FUZZ_TARGETS   space-separated subset of the targets (default: all four)
+#   FUZZ_TARGETS   space-separated subset of the targets (default: all five)
 #   FUZZ_ARGS      extra libFuzzer flags, e.g. "-fork=2 -ignore_crashes=1"
 #   FUZZ_CXX       C++ compiler (default: clang++, else clang++-14)
 #   JOBS           build parallelism (default: nproc)
@@ -27,7 +27,7 @@ BUILD=${2:-build-fuzz}
 [[ $SECONDS_PER_TARGET =~ ^[0-9]+$ ]] || { echo "usage: bash scripts/fuzz.sh [SECONDS_PER_TARGET] [BUILD_DIR]" >&2; exit 2; }
 mkdir -p "$BUILD"
 BUILD=$(cd "$BUILD" && pwd)
-TARGETS=(${FUZZ_TARGETS:-fuzz_scenario fuzz_microstep_scenario fuzz_csv fuzz_json})
+TARGETS=(${FUZZ_TARGETS:-fuzz_scenario fuzz_microstep_scenario fuzz_csv fuzz_json fuzz_bsc})
 JOBS=${JOBS:-$(nproc)}
 
 if [[ -z ${FUZZ_CXX:-} ]]; then

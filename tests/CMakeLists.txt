@@ -14,7 +14,7 @@ function(starsim_add_test name)
   catch_discover_tests(${name} TEST_PREFIX "${name}: " EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(_m core optics detector io analysis sim experiments study)
+foreach(_m core optics detector io analysis sim sky experiments study)
   add_subdirectory(${_m})
 endforeach()
 

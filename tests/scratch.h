@@ -20,9 +20,10 @@ namespace starsim::test {
 
 class ScratchRoot {
  public:
-  explicit ScratchRoot(const std::string& prefix)
-      : path_(std::filesystem::path(STARSIM_BINARY_DIR) / "test_scratch" / prefix /
-              ("p" + std::to_string(static_cast<long>(::getpid())))) {
+  explicit ScratchRoot(const std::string& prefix) {
+    std::string pid = "p";  // in steps: GCC 12's -Wrestrict misfires on "lit" + std::string
+    pid += std::to_string(static_cast<long>(::getpid()));
+    path_ = std::filesystem::path(STARSIM_BINARY_DIR) / "test_scratch" / prefix / pid;
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }

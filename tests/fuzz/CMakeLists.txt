@@ -60,3 +60,4 @@ starsim_add_fuzzer(fuzz_scenario fuzz_scenario.cpp starsim::scene starsim::rende
 starsim_add_fuzzer(fuzz_microstep_scenario fuzz_microstep_scenario.cpp starsim::experiments)
 starsim_add_fuzzer(fuzz_csv fuzz_csv.cpp starsim::io)
 starsim_add_fuzzer(fuzz_json fuzz_json.cpp starsim::analysis)
+starsim_add_fuzzer(fuzz_bsc fuzz_bsc.cpp starsim::sky)

@@ -60,6 +60,16 @@ MetricCell cell_statistics(std::span<const double> before, std::span<const doubl
   return mc;
 }
 
+namespace detail {
+std::vector<Combo> policy_combos(const FieldGridScenario& s) {
+  std::vector<Combo> c{{"none", "-"}};
+  for (const auto& m : s.methods)
+    for (const char* p : {"centre", "point", "field"})
+      if (!(m == "fourier2d" && std::string(p) == "point")) c.push_back({p, m});
+  return c;
+}
+}  // namespace detail
+
 const char* metric_name(GridMetric m) {
   return m == GridMetric::StdDx ? "std_dx" : m == GridMetric::Rms ? "rms" : "sigma";
 }
@@ -318,19 +328,6 @@ Values evaluate_model(const analysis::CompensationModel& model, const analysis::
   return v;
 }
 
-// One policy x method (combo) in the order the cells list them.
-struct Combo {
-  std::string policy, method;
-};
-
-std::vector<Combo> combos(const FieldGridScenario& s) {
-  std::vector<Combo> c{{"none", "-"}};
-  for (const auto& m : s.methods)
-    for (const char* p : {"centre", "point", "field"})
-      if (!(m == "fourier2d" && std::string(p) == "point")) c.push_back({p, m});
-  return c;
-}
-
 analysis::SeriesFitParams series_params(const std::string& method, const experiments::CompensationSettings& c) {
   analysis::SeriesFitParams p;
   p.method = method == "position" ? "fourier" : method;
@@ -365,7 +362,7 @@ analysis::ModelPtr fit_at(const std::string& method, const experiments::Compensa
 FieldGridResults FieldGridExperiment::reduce(std::vector<experiments::MeasuredRun> measured) const {
   const FieldGridScenario& s = s_;
   const FieldGridParams& p = s.grid;
-  const std::vector<Combo> cs = combos(s);
+  const std::vector<detail::Combo> cs = detail::policy_combos(s);
   const std::size_t ncell = std::size_t(p.nx * p.ny), ncombo = cs.size(), R = std::size_t(p.replicates);
   // Analysed series by run, in plan order.
   std::vector<analysis::AxisSeries> series(measured.size());
@@ -433,7 +430,7 @@ FieldGridResults FieldGridExperiment::reduce(std::vector<experiments::MeasuredRu
       const double fx = s.x_deg(int(cell % std::size_t(p.nx))), fy = s.y_deg(int(cell / std::size_t(p.nx)));
       Values* v = &values[(ra * ncell + cell) * ncombo];
       for (std::size_t k = 0; k < ncombo; ++k) {
-        const Combo& c = cs[k];
+        const detail::Combo& c = cs[k];
         try {
           if (c.policy == "none") v[k] = uncorrected(run);
           else if (c.policy == "centre") v[k] = evaluate_model(*centre_model.at(c.method), run);

@@ -231,13 +231,9 @@ std::string write_fieldgrid_files(const FieldGridResults& r, io::OutputDir& out)
   io::write_text_atomic(out.path("findings.csv"), f.to_csv());
   io::write_text_atomic(out.path("scenario.toml"), s.ms.base.text);
   // Maps of every policy, method, metric and axis; heat maps of the headline metric.
-  std::vector<std::pair<std::string, std::string>> combos{{"none", "-"}};
-  for (const auto& m : s.methods)
-    for (const char* p : {"centre", "point", "field"})
-      if (!(m == "fourier2d" && std::string(p) == "point")) combos.push_back({p, m});
   for (Axis a : {Axis::X, Axis::Y}) {
     const std::string an = analysis::axis_name(a);
-    for (const auto& [policy, method] : combos) {
+    for (const auto& [policy, method] : detail::policy_combos(s)) {
       const auto cells = map_cells(r, policy, method, a);
       for (GridMetric m : {GridMetric::StdDx, GridMetric::Rms, GridMetric::Sigma}) {
         if (!cells.front()->metric(m)) continue;

@@ -13,3 +13,8 @@ target_compile_definitions(bench_shard PRIVATE STARSIM_CLI="$<TARGET_FILE:starsi
 add_dependencies(bench_shard starsim_cli)
 add_executable(bench_fieldgrid bench_fieldgrid.cpp)
 target_link_libraries(bench_fieldgrid PRIVATE starsim::study TBB::tbb)
+add_executable(bench_starmap bench_starmap.cpp)
+target_link_libraries(bench_starmap PRIVATE starsim::starmap CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
+target_compile_definitions(bench_starmap PRIVATE STARSIM_CLI="$<TARGET_FILE:starsim_cli>"
+                           STARSIM_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/reference/frames_numpy_astropy.py")
+add_dependencies(bench_starmap starsim_cli)

@@ -14,7 +14,7 @@ function(starsim_add_test name)
   catch_discover_tests(${name} TEST_PREFIX "${name}: " EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(_m core optics detector io analysis sim sky experiments study)
+foreach(_m core optics detector io analysis sim sky starmap experiments study)
   add_subdirectory(${_m})
 endforeach()
 
@@ -107,6 +107,14 @@ if(NOT STARSIM_SANITIZE)
     set_tests_properties("regress: ${_n} holds its baseline" PROPERTIES TIMEOUT 300)
   endforeach()
 endif()
+
+# `starsim starmap`: the FITS WCS against astropy.wcs, reproducible folders, quick-looks and regions.
+foreach(_t wcs reproducible outputs)
+  add_test(NAME "cli: starmap: ${_t}"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/starmap_checks.py $<TARGET_FILE:starsim_cli>
+                   ${CMAKE_CURRENT_BINARY_DIR}/cli-work/starmap-${_t} ${_t})
+  set_tests_properties("cli: starmap: ${_t}" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+endforeach()
 
 add_test(NAME "cli: truth.csv loads with astropy's default reader"
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/truth_readers.py $<TARGET_FILE:starsim_cli>

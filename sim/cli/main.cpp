@@ -37,6 +37,7 @@
 #include "starsim/scene/overrides.h"
 #include "starsim/scene/scenario.h"
 #include "starsim/core/memory_hook.h"
+#include "starsim/starmap/starmap.h"
 #include "starsim/study/fieldgrid.h"
 #include "starsim/study/sweep.h"
 #include "starsim/study/sweep_run.h"
@@ -167,6 +168,29 @@ std::uint64_t parse_seed(const std::string& s) {
   return v;
 }
 
+// Whether a render or starmap run writes EXR, so loads the image plugin
+// (OpenImageIO): --format; else the scenario's [output] formats, peeked at
+// here (any output.* override, or a file that does not parse, counts as yes:
+// the real parse reports its errors).
+bool writes_exr(const std::optional<std::string>& formats, const std::string& path, const std::string& embedded,
+                const std::vector<std::string>& sets, const std::vector<std::string>& unsets) {
+  if (formats) return formats->find("exr") != std::string::npos;
+  for (const auto& k : sets)
+    if (k.rfind("output.", 0) == 0) return true;
+  for (const auto& k : unsets)
+    if (k.rfind("output", 0) == 0) return true;
+  try {
+    const toml::table t = toml::parse(path.empty() ? embedded : starsim::scene::read_scenario_text(path));
+    const toml::array* f = t["output"]["formats"].as_array();
+    if (!f) return true;  // the default formats include exr
+    for (const auto& e : *f)
+      if (e.value_or(std::string()) == "exr") return true;
+    return false;
+  } catch (...) {
+    return true;
+  }
+}
+
 // One line: CLI11's messages can span lines.
 std::string one_line(std::string s) {
   for (auto& c : s)
@@ -250,6 +274,26 @@ int main(int argc, char** argv) {
   set_option(grid);
   common(grid);
 
+  // starmap
+  auto* smap = app.add_subcommand("starmap", "star maps of the real sky: a catalogue at an attitude, motion smear, "
+                                             "FITS WCS, truth, quick-looks, ds9 regions");
+  std::string smap_scenario, smap_out;
+  std::optional<std::string> smap_formats, smap_seed;
+  std::optional<int> smap_frames;
+  bool smap_random = false;
+  smap->add_option("scenario", smap_scenario,
+                   "scenario TOML with [sky] and [attitude] sections (default: the embedded Orion map, "
+                   "scenarios/starmap/orion.toml)");
+  smap->add_option("--out", smap_out, "output folder (replaced as a whole by the new run)");
+  smap->add_option("--frames", smap_frames, "number of frames (overrides scene.frames)")->check(CLI::Range(1, 1000000));
+  smap->add_option("--seed", smap_seed, "random seed 0..2^63-1 (overrides scene.seed)");
+  smap->add_option("--format", smap_formats, "comma-separated subset of exr,png,fits (default: [output] formats)");
+  smap->add_flag("--random", smap_random, "every frame at a random attitude, seeded (the same as --set attitude.random=true)");
+  smap->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
+  smap->add_flag("--print-default", print_default, "print the embedded star-map scenario and exit");
+  set_option(smap);
+  common(smap);
+
   // sweep
   auto* sweep = app.add_subcommand("sweep", "sweep error sources: one micro-step experiment per point, collected");
   std::string sweep_file, sweep_out;
@@ -327,9 +371,10 @@ int main(int argc, char** argv) {
     std::string msg = one_line(e.what());
     const std::string first = argc > 1 ? argv[1] : "";
     if (!first.empty() && first[0] != '-' && first != "render" && first != "microstep" && first != "sweep" &&
-        first != "regress" && first != "merge" && first != "compensate" && first != "fieldgrid")
+        first != "regress" && first != "merge" && first != "compensate" && first != "fieldgrid" &&
+        first != "starmap")
       msg = "unknown command '" + first +
-            "' (commands: render, microstep, fieldgrid, sweep, regress, merge, compensate)";  // e.g. "starsim rendr"
+            "' (commands: render, microstep, fieldgrid, starmap, sweep, regress, merge, compensate)";  // e.g. "starsim rendr"
     std::cerr << "starsim: error: " << msg << " (starsim --help)\n";
     return 2;
   }
@@ -352,12 +397,17 @@ int main(int argc, char** argv) {
   scale.force = force;
   scale.resume = resume;
   try {
+    if (smap_random) sets.push_back("attitude.random=true");
     starsim::cli::OverrideArgs override_args{unsets, sets};
     const std::vector<starsim::scene::Override> overrides = override_args.parsed();
-    // Commands that write frames load the image plugin before their first
+    // Commands that write EXR frames load the image plugin before their first
     // memory check (its libraries count against RLIMIT_AS), not before: input
-    // refused earlier never pays for the load.
-    if ((*render && !print_default) || (*micro && !micro_frames.empty() && micro_frames != "fits"))
+    // refused earlier never pays for the load. PNG and FITS need no plugin.
+    if ((*render && !print_default &&
+         writes_exr(formats, scenario_path, starsim::scene::default_scenario_text(), sets, unsets)) ||
+        (*smap && !print_default &&
+         writes_exr(smap_formats, smap_scenario, starsim::starmap::default_starmap_scenario_text(), sets, unsets)) ||
+        (*micro && micro_frames == "exr"))
       starsim::set_before_memory_check([] { starsim::io::preload_image_plugin(); });
     if (*render) {
       if (print_default) {
@@ -406,6 +456,25 @@ int main(int argc, char** argv) {
       opt.force = force;
       opt.monitor = console.monitor("fieldgrid");
       const std::string summary = starsim::study::run_fieldgrid(scn, grid_out, opt);
+      console.finish();
+      out(summary);
+    }
+    if (*smap) {
+      if (print_default) {
+        std::cout << starsim::starmap::default_starmap_scenario_text();
+        return 0;
+      }
+      if (smap_out.empty()) throw starsim::InputError("starmap: --out FOLDER is required");
+      starsim::starmap::StarmapOptions opt;
+      opt.out_dir = smap_out;
+      opt.frames = smap_frames;
+      if (smap_seed) opt.seed = parse_seed(*smap_seed);
+      if (smap_formats) opt.formats = split_formats(*smap_formats);
+      opt.force = force;
+      opt.monitor = console.monitor("starmap");
+      const auto scn = smap_scenario.empty() ? starsim::starmap::default_starmap_scenario(overrides)
+                                             : starsim::starmap::load_starmap_scenario(smap_scenario, overrides);
+      const std::string summary = starsim::starmap::run_starmap(scn, opt);
       console.finish();
       out(summary);
     }

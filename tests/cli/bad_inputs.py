@@ -51,6 +51,15 @@ BASES = {
         "compensation": {"order": "3", "harmonics": "1", "methods": '["position"]'},
         "fieldgrid": {"nx": "3", "ny": "3", "replicates": "2"},
     },
+    # A small star map: a 64 x 64 frame of the BSC at Orion's belt.
+    "starmap": {
+        "scene": {"exposure_s": "0.1", "seed": "7"},
+        "camera": {"width_px": "64", "height_px": "64", "fov_x_deg": "2.0"},
+        "psf": {"model": '"gaussian"', "sigma_px": "0.8"},
+        "detector": {"read_noise_e": "5.0", "adc_bits": "12", "full_well_e": "20000.0", "gain_e_per_dn": "4.0"},
+        "sky": {"catalogue": '"bsc"', "mag_limit": "6.0"},
+        "attitude": {"ra_deg": "84.05", "dec_deg": "-1.2", "roll_deg": "0.0"},
+    },
 }
 
 
@@ -163,7 +172,7 @@ def build_case(case, work):
             f.write(text)
         if "s.toml" not in case.get("args", []):
             args.append("s.toml")
-    args += case.get("args", ["--out", "out"] if command in ("render", "microstep", "sweep", "fieldgrid") else [])
+    args += case.get("args", ["--out", "out"] if command in ("render", "microstep", "sweep", "fieldgrid", "starmap") else [])
     return args
 
 

@@ -377,7 +377,8 @@ TEST_CASE("a micro-step run on a 30000 x 30000 sensor is not refused: it allocat
   REQUIRE(m.positions.size() == 5);
   CHECK(std::abs(m.positions[0].true_x - 14999.5) < 1.0);
   // The same sensor is refused by the render driver, which holds the whole frame.
-  CHECK_THROWS_WITH(scene::parse_scenario("[camera]\nwidth_px = 30000\nheight_px = 30000\nfov_x_deg = 18.0\n", "r.toml"),
+  CHECK_THROWS_WITH(scene::check_frame_memory(scene::parse_scenario(
+                        "[camera]\nwidth_px = 30000\nheight_px = 30000\nfov_x_deg = 18.0\n", "r.toml")),
                     Catch::Matchers::Contains("'camera.width_px'") && Catch::Matchers::Contains("GB"));
 }
 

@@ -22,9 +22,10 @@ fov_x_deg = 5
 pixel_pitch_um = 5.5
 )";
 
+// The message a render driver gives: parsing, then the frame-size check it makes before rendering.
 std::string error_of(const std::string& text) {
   try {
-    scene::parse_scenario(text, "bad.toml");
+    scene::check_frame_memory(scene::parse_scenario(text, "bad.toml"));
   } catch (const InputError& e) {
     return e.what();
   }
@@ -181,13 +182,14 @@ TEST_CASE("Every render scenario shipped in scenarios/ loads without error", "[s
   namespace fs = std::filesystem;
   int n = 0;
   for (const auto& e : fs::recursive_directory_iterator(fs::path(STARSIM_SOURCE_DIR) / "scenarios")) {
-    // Micro-step scenarios, sweep files, regression studies and baselines are
-    // loaded by their own tests (test_experiments, sweep_checks.py, test_regress).
+    // Micro-step scenarios, sweep files, regression studies, baselines and star
+    // maps are loaded by their own tests (test_experiments, sweep_checks.py,
+    // test_regress, test_starmap).
     if (e.path().extension() != ".toml") continue;
     std::ifstream in(e.path());
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     bool other = false;
-    for (const char* section : {"[microstep]", "[sweep]", "[regress]", "[baseline]"})
+    for (const char* section : {"[microstep]", "[sweep]", "[regress]", "[baseline]", "[sky]", "[attitude]"})
       other = other || text.find(std::string("\n") + section) != std::string::npos || text.rfind(section, 0) == 0;
     if (other) continue;
     INFO(e.path());
@@ -281,7 +283,7 @@ TEST_CASE("Field aberrations apply to every PSF model: an Airy, defocus or ellip
   const std::string field = "[psf.field]\ncurvature_px_per_deg2 = 0.004\nastigmatism_px_per_deg2 = 0.008\n"
                             "coma_px_per_deg = 0.05\n";
   const std::string stars = "[[star]]\nx_px = 30.0\ny_px = 20.0\nelectrons = 1000.0\n";
-  for (const std::string psf : {std::string("model = \"airy\"\naperture_mm = 10.0\n"),
+  for (const std::string& psf : {std::string("model = \"airy\"\naperture_mm = 10.0\n"),
                                 std::string("model = \"defocus\"\ncore = \"gaussian\"\nsigma_px = 0.4\ndefocus_blur_px = 1.5\n"),
                                 std::string("model = \"gaussian\"\nsigma_x_px = 0.6\nsigma_y_px = 0.4\n")}) {
     INFO(psf);

@@ -1,5 +1,9 @@
 #include "common.h"
 
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <cstdint>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -69,16 +73,23 @@ void check_adc_bits(const fs::path& p, int adc_bits) {
 }
 
 void check_dn_integers(const fs::path& p, const ImageF& img, int adc_bits) {
-  const double max = std::ldexp(1.0, adc_bits) - 1.0;
-  for (int y = 0; y < img.height(); ++y) {
+  const float max = float(std::ldexp(1.0, adc_bits) - 1.0);
+  // Range first (NaN fails it), then integrality by an exact int conversion (max < 2^17).
+  auto ok = [max](float v) { return v >= 0.0f && v <= max && float(static_cast<std::int32_t>(v)) == v; };
+  std::atomic<bool> bad{false};
+  tbb::parallel_for(0, img.height(), [&](int y) {
     const float* r = img.row(y);
-    for (int x = 0; x < img.width(); ++x) {
-      const float v = r[x];
-      if (!(v >= 0.0f && v <= max && v == std::nearbyint(v)))
-        fail(p, "pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") = " + format_double(v) +
+    for (int x = 0; x < img.width(); ++x)
+      if (!ok(r[x])) bad.store(true, std::memory_order_relaxed);
+  });
+  if (!bad) return;
+  for (int y = 0; y < img.height(); ++y) {  // the first offending pixel, in row order
+    const float* r = img.row(y);
+    for (int x = 0; x < img.width(); ++x)
+      if (!ok(r[x]))
+        fail(p, "pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") = " + format_double(r[x]) +
                     " is not an integer DN in [0, " + format_double(max) + "] for adc_bits = " +
                     std::to_string(adc_bits));
-    }
   }
 }
 

@@ -2,6 +2,7 @@
 #include "starsim/io/fits.h"
 
 #include <fitsio.h>
+#include <tbb/parallel_for.h>
 
 #include <cctype>
 #include <cmath>
@@ -198,6 +199,8 @@ void check_keyword(const fs::path& p, const FitsKeyword& k) {
   if (!ok) fail(p, "keyword '" + k.key + "': FITS keywords are 1-8 characters A-Z, 0-9, '-', '_'");
   if (own.count(k.key)) fail(p, "keyword '" + k.key + "' is written by starsim itself");
   if (k.text.empty() && !std::isfinite(k.number)) fail(p, "keyword '" + k.key + "': not a finite number");
+  if (k.text.empty() && k.integer && (k.number != std::floor(k.number) || std::fabs(k.number) >= 9007199254740992.0))
+    fail(p, "keyword '" + k.key + "': not an integer");
 }
 
 void write_fits_impl(const fs::path& path, const std::vector<const ImageF*>& planes, const FrameMeta& meta) {
@@ -211,13 +214,19 @@ void write_fits_impl(const fs::path& path, const std::vector<const ImageF*>& pla
   for (const auto& [k, v] : meta.extras) extra_card(path, k, v);  // refuse bad extras before writing
 
   // Built in memory, then written with checked writes (write_bytes_atomic).
+  // Sized for the whole file up front (the header with the scenario's HISTORY
+  // cards, then the data), so that CFITSIO never grows and copies it.
+  const std::size_t sample = meta.adc_bits == 0 ? 4 : meta.adc_bits <= 8 ? 1 : 2;
+  const std::size_t guess = 2880 * (8 + (2 * meta.scenario.size() + 80 * meta.keywords.size()) / 2880) +
+                            n * planes.size() * sample + 2880;
   struct Buffer {
-    void* p = std::malloc(2880);
-    std::size_t size = 2880;
+    std::size_t size;
+    void* p;
+    explicit Buffer(std::size_t s) : size(s), p(std::malloc(s)) {}
     ~Buffer() { std::free(p); }
-  } mem;
+  } mem(guess);
   if (!mem.p) throw std::bad_alloc();
-  LONGLONG data_end = 0;
+  LONGLONG data_end = 0, data_start = -1;
   {
     fitsfile* f = nullptr;
     int status = 0;
@@ -233,21 +242,11 @@ void write_fits_impl(const fs::path& path, const std::vector<const ImageF*>& pla
     } closer{f};
     long naxes[3] = {image.width(), image.height(), long(planes.size())};
     // FITS stores NAXIS1 (x) fastest, rows from the first: exactly Image's row-major layout.
-    if (meta.adc_bits == 0) {
-      std::vector<float> b;  // CFITSIO takes a non-const buffer
-      b.reserve(n * planes.size());
-      for (const ImageF* p : planes) b.insert(b.end(), p->data(), p->data() + n);
-      fits_create_img(f, FLOAT_IMG, planes.size() > 1 ? 3 : 2, naxes, &status);
-      fits_write_img(f, TFLOAT, 1, LONGLONG(b.size()), b.data(), &status);
-    } else if (meta.adc_bits <= 8) {
-      std::vector<unsigned char> b(image.data(), image.data() + n);
-      fits_create_img(f, BYTE_IMG, 2, naxes, &status);
-      fits_write_img(f, TBYTE, 1, LONGLONG(n), b.data(), &status);
-    } else {
-      std::vector<unsigned short> b(image.data(), image.data() + n);
-      fits_create_img(f, USHORT_IMG, 2, naxes, &status);  // BITPIX 16, BZERO 32768
-      fits_write_img(f, TUSHORT, 1, LONGLONG(n), b.data(), &status);
-    }
+    // The header first, complete, then the data: CFITSIO then never moves the
+    // data unit to make room for more header blocks.
+    if (meta.adc_bits == 0) fits_create_img(f, FLOAT_IMG, planes.size() > 1 ? 3 : 2, naxes, &status);
+    else if (meta.adc_bits <= 8) fits_create_img(f, BYTE_IMG, 2, naxes, &status);
+    else fits_create_img(f, USHORT_IMG, 2, naxes, &status);  // BITPIX 16, BZERO 32768
     if (meta.exposure_s) write_number(f, "EXPTIME", *meta.exposure_s, "[s] exposure time", &status);
     if (meta.gain_e_per_dn) write_number(f, "GAIN", *meta.gain_e_per_dn, "[e-/ADU] conversion gain", &status);
     if (meta.read_noise_e) write_number(f, "RDNOISE", *meta.read_noise_e, "[e-] read noise", &status);
@@ -274,8 +273,14 @@ void write_fits_impl(const fs::path& path, const std::vector<const ImageF*>& pla
     fits_write_comment(f, "Image row y=0 is the first FITS row: FITS pixel (x+1, y+1) = image(x, y).", &status);
     for (const auto& [k, v] : meta.extras) fits_write_record(f, extra_card(path, k, v).c_str(), &status);
     for (const auto& k : meta.keywords) {
-      if (k.text.empty()) write_number(f, k.key.c_str(), k.number, k.comment.c_str(), &status);
-      else write_string(f, k.key.c_str(), k.text, k.comment.c_str(), &status);
+      if (k.text.empty() && k.integer) {
+        long long v = static_cast<long long>(k.number);
+        fits_write_key(f, TLONGLONG, k.key.c_str(), &v, k.comment.c_str(), &status);
+      } else if (k.text.empty()) {
+        write_number(f, k.key.c_str(), k.number, k.comment.c_str(), &status);
+      } else {
+        write_string(f, k.key.c_str(), k.text, k.comment.c_str(), &status);
+      }
     }
     const auto cards = encode_scenario_cards(meta.scenario);
     if (!cards.empty()) {
@@ -283,14 +288,52 @@ void write_fits_impl(const fs::path& path, const std::vector<const ImageF*>& pla
       fits_write_comment(f, "continues it; %XX is the byte XX (hex).", &status);
       for (const auto& c : cards) fits_write_history(f, c.c_str(), &status);
     }
-    LONGLONG head = 0, data = 0;
-    fits_get_hduaddrll(f, &head, &data, &data_end, &status);
+    // The data: CFITSIO writes the last sample, which sizes the data unit;
+    // the samples are then converted here, in parallel, into the buffer
+    // (big-endian; 16 bit as v - 32768 for BZERO 32768).
+    const std::size_t total = n * planes.size();
+    {
+      const ImageF& last_plane = *planes.back();
+      float last = last_plane.data()[n - 1];
+      if (meta.adc_bits == 0) {
+        fits_write_img(f, TFLOAT, LONGLONG(total), 1, &last, &status);
+      } else if (meta.adc_bits <= 8) {
+        unsigned char b = static_cast<unsigned char>(last);
+        fits_write_img(f, TBYTE, LONGLONG(total), 1, &b, &status);
+      } else {
+        unsigned short b = static_cast<unsigned short>(last);
+        fits_write_img(f, TUSHORT, LONGLONG(total), 1, &b, &status);
+      }
+    }
+    LONGLONG head = 0;
+    fits_get_hduaddrll(f, &head, &data_start, &data_end, &status);
     if (status) fail(path, "cannot write: " + fits_reason(status));
     fitsfile* done = f;
     f = nullptr;
     if (fits_close_file(done, &status)) fail(path, "cannot write: " + fits_reason(status));
   }
-  if (data_end <= 0 || std::size_t(data_end) > mem.size) fail(path, "cannot write: CFITSIO produced no complete file");
+  if (data_end <= 0 || std::size_t(data_end) > mem.size || data_start < 0 ||
+      std::size_t(data_start) + n * planes.size() * sample > std::size_t(data_end))
+    fail(path, "cannot write: CFITSIO produced no complete file");
+  unsigned char* out = static_cast<unsigned char*>(mem.p) + data_start;
+  const int rows = image.height(), width = image.width();
+  tbb::parallel_for(0, int(planes.size()) * rows, [&](int r) {
+    const float* src = planes[std::size_t(r / rows)]->row(r % rows);
+    unsigned char* q = out + std::size_t(r) * std::size_t(width) * sample;
+    for (int x = 0; x < width; ++x) {
+      if (sample == 1) {
+        q[x] = static_cast<unsigned char>(src[x]);
+      } else if (sample == 2) {
+        const auto v = static_cast<std::uint16_t>(static_cast<std::uint16_t>(src[x]) ^ 0x8000u);
+        q[2 * x] = static_cast<unsigned char>(v >> 8);
+        q[2 * x + 1] = static_cast<unsigned char>(v & 0xff);
+      } else {
+        std::uint32_t v;
+        std::memcpy(&v, &src[x], 4);
+        for (int k = 0; k < 4; ++k) q[4 * x + k] = static_cast<unsigned char>(v >> (24 - 8 * k));
+      }
+    }
+  });
   write_bytes_atomic(path, {static_cast<const unsigned char*>(mem.p), std::size_t(data_end)});
 }
 

@@ -89,7 +89,10 @@ std::vector<unsigned char> encode_exr(const fs::path& path, const ImageF& image,
   spec.channelnames.assign(1, kExrMainChannel);
   for (const auto& c : extra) spec.channelnames.push_back(c.name);
   spec.alpha_channel = -1;
-  spec.attribute("compression", "zip");
+  // Lossless either way: PIZ (wavelet + Huffman) is the faster and smaller for one noisy DN
+  // channel (2048^2: 0.06 s, 2.8 MB against zip's 0.13 s, 3.7 MB); zip for several channels
+  // (the float electrons plane: 0.36 s against PIZ's 0.49 s).
+  spec.attribute("compression", nch == 1 ? "piz" : "zip");
   add_attributes(spec, meta);
   // OIIO stamps EXR capDate with the current time unless DateTime is given:
   // the file's date (SOURCE_DATE_EPOCH or the caller's), or empty, never the clock.
@@ -107,23 +110,6 @@ std::vector<unsigned char> encode_exr(const fs::path& path, const ImageF& image,
     for (int c = 1; c < nch; ++c) buf[i * nch + c] = extra[std::size_t(c - 1)].image.data()[i];
   }
   return encode(path, "openexr", spec, buf.data());
-}
-
-std::vector<unsigned char> encode_png(const fs::path& path, const ImageF& image, const FrameMeta& meta) {
-  detail::check_adc_bits(path, meta.adc_bits);
-  if (meta.adc_bits == 0)
-    fail(path, "PNG stores integer DN but this frame is float data (adc_bits = 0); write EXR or FITS instead");
-  detail::check_dn_integers(path, image, meta.adc_bits);
-  const bool eight = meta.adc_bits <= 8;
-  OIIO::ImageSpec spec(image.width(), image.height(), 1, eight ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
-  spec.channelnames.assign(1, "Y");
-  add_attributes(spec, meta);
-  std::vector<std::uint8_t> b8;
-  std::vector<std::uint16_t> b16;
-  if (eight) b8.assign(image.data(), image.data() + image.size());  // exact: checked integers <= 255
-  else b16.assign(image.data(), image.data() + image.size());
-  const void* data = eight ? static_cast<const void*>(b8.data()) : static_cast<const void*>(b16.data());
-  return encode(path, "png", spec, data);
 }
 
 // expect: OIIO format name the file must have ("openexr", "png"), or nullptr.
@@ -218,7 +204,7 @@ FrameFile read_oiio(const fs::path& path, const char* expect, const char* what) 
 
 extern "C" __attribute__((visibility("default"))) const starsim::io::oiio_plugin::Api* starsim_oiio_plugin_api() {
   static const starsim::io::oiio_plugin::Api api{starsim::io::oiio_plugin::kAbi, STARSIM_VERSION,
-                                                 &starsim::io::encode_exr, &starsim::io::encode_png,
+                                                 &starsim::io::encode_exr,
                                                  &starsim::io::read_oiio};
   return &api;
 }

@@ -15,7 +15,7 @@
 
 namespace starsim::io::oiio_plugin {
 
-inline constexpr int kAbi = 1;
+inline constexpr int kAbi = 2;  // 2: PNG is written by io itself (png_writer.cpp)
 
 struct Api {
   int abi;              // kAbi of the plugin's build
@@ -23,8 +23,6 @@ struct Api {
   // The file's bytes (exceptions as the writers document, naming `path`).
   std::vector<unsigned char> (*encode_exr)(const std::filesystem::path& path, const ImageF& image,
                                            const FrameMeta& meta, std::span<const Channel> extra);
-  std::vector<unsigned char> (*encode_png)(const std::filesystem::path& path, const ImageF& image,
-                                           const FrameMeta& meta);
   // expect: the OIIO format the file must have ("openexr", "png"), or nullptr; what: "an EXR".
   FrameFile (*read)(const std::filesystem::path& path, const char* expect, const char* what);
 };

@@ -5,13 +5,14 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
-#include <mutex>
+#include <atomic>
 #include <sstream>
 
 #include "starsim/core/error.h"
 #include "starsim/core/experiment.h"
 #include "starsim/io/exr.h"
 #include "starsim/io/fits.h"
+#include "starsim/io/frames.h"
 #include "starsim/io/output_dir.h"
 #include "starsim/io/png.h"
 #include "starsim/io/truth.h"
@@ -19,32 +20,45 @@
 
 namespace starsim::render {
 
-namespace {
-
-std::string frame_name(int f, const char* ext) {
+std::string frame_file_name(int f, const char* suffix) {
   char buf[64];
-  std::snprintf(buf, sizeof buf, "frame_%04d.%s", f, ext);
+  std::snprintf(buf, sizeof buf, "frame_%04d%s", f, suffix);
   return buf;
 }
 
-}  // namespace
+std::vector<std::string> frame_formats(const std::vector<std::string>& given,
+                                       const std::vector<std::string>& scenario_formats) {
+  std::vector<std::string> formats = given.empty() ? scenario_formats : given;
+  if (formats.empty()) throw InputError("--format: give at least one of exr, png, fits");
+  for (std::size_t i = 0; i < formats.size(); ++i) {
+    const auto& f = formats[i];
+    if (f != "exr" && f != "png" && f != "fits")
+      throw InputError("--format: '" + f + "' is not one of exr, png, fits");
+    if (std::find(formats.begin(), formats.begin() + std::ptrdiff_t(i), f) != formats.begin() + std::ptrdiff_t(i))
+      throw InputError("--format: '" + f + "' is listed twice");
+  }
+  return formats;
+}
 
 RenderExperiment::RenderExperiment(const Scene& scene, int frames, std::uint64_t seed)
-    : scene_(scene), frames_(frames), seed_(seed), expected_(scene.expected_electrons(scene.frame())),
-      patterns_(scene.detector().fixed_pattern(seed, scene.frame())) {}
+    : scene_(scene), frames_(frames), seed_(seed) {
+  if (frames > 1) patterns_ = scene.detector().fixed_pattern(seed, scene.frame());
+}
 
 std::vector<std::string> RenderExperiment::plan() const {
   std::vector<std::string> labels;
   for (int f = 0; f < frames_; ++f) {
-    std::string n = frame_name(f, "");
-    n.pop_back();  // "frame_0003."
-    labels.push_back(n);
+    labels.push_back(frame_file_name(f, ""));
   }
   return labels;
 }
 
+// Rendered in bands (Scene::render_into): no full-frame expected-electrons
+// image, the same bytes as exposing one.
 ImageF RenderExperiment::run(std::size_t frame) const {
-  return scene_.detector().expose(expected_, scene_.exposure_s(), seed_, std::uint32_t(frame), &patterns_);
+  ImageF out(scene_.frame());
+  scene_.render_into(out, std::uint32_t(frame), seed_, patterns());
+  return out;
 }
 
 std::vector<io::TruthRow> RenderExperiment::reduce(std::vector<ImageF> frames) const {
@@ -61,18 +75,13 @@ static_assert(Experiment<RenderExperiment>);
 
 std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt) {
   if (opt.out_dir.empty()) throw InputError("--out: an output folder is required");
-  std::vector<std::string> formats = opt.formats.empty() ? scenario.output.formats : opt.formats;
-  if (formats.empty()) throw InputError("--format: give at least one of exr, png, fits");
-  for (std::size_t i = 0; i < formats.size(); ++i) {
-    const auto& f = formats[i];
-    if (f != "exr" && f != "png" && f != "fits")
-      throw InputError("--format: '" + f + "' is not one of exr, png, fits");
-    if (std::find(formats.begin(), formats.begin() + std::ptrdiff_t(i), f) != formats.begin() + std::ptrdiff_t(i))
-      throw InputError("--format: '" + f + "' is listed twice");
-  }
+  const std::vector<std::string> formats = frame_formats(opt.formats, scenario.output.formats);
   const int frames = opt.frames.value_or(scenario.frames);
   const std::uint64_t seed = opt.seed.value_or(scenario.seed);
 
+  // EXR goes through the image plugin: loaded before the memory check, which then counts its libraries.
+  if (std::find(formats.begin(), formats.end(), "exr") != formats.end()) io::preload_image_plugin();
+  scene::check_frame_memory(scenario);
   const Scene scene(scenario);  // validates and builds everything before any file is written
   io::OutputDir out(opt.out_dir, {opt.force, "render"});  // locked and checked before the work
   for (const auto& w : scene.warnings()) opt.monitor.warning(w);
@@ -93,24 +102,23 @@ std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt
   std::vector<io::Channel> channels;
   if (scenario.output.electrons_channel)
     channels.push_back({"electrons",
-                        convert<float>(scene.detector().mean_electrons(e.expected(), scenario.exposure_s, seed,
-                                                                       &e.patterns())),
+                        convert<float>(scene.detector().mean_electrons(scene.expected_electrons(full),
+                                                                       scenario.exposure_s, seed, e.patterns())),
                         "electron"});
 
   opt.monitor.progress("frames", 0, std::uint64_t(frames));
   const auto t0 = std::chrono::steady_clock::now();
-  // Frames are rendered in parallel and written as they finish, one file at
-  // a time (the writers share library state), then released.
-  std::mutex write_mutex;
-  std::uint64_t written = 0;
+  // Frames are rendered in parallel and written as they finish, by the
+  // worker that rendered them (the writers are reentrant: zlib, CFITSIO built
+  // reentrant, one OpenImageIO output per file), then released.
+  std::atomic<std::uint64_t> written{0};
   const CommitFn<RenderExperiment> commit = [&](std::size_t f, ImageF& dn) {
-    std::lock_guard<std::mutex> lock(write_mutex);
     io::FrameMeta m = meta;
     m.frame = int(f);
     for (const auto& fmt : formats) {
-      if (fmt == "exr") io::write_exr(out.path(frame_name(int(f), "exr")), dn, m, channels);
-      if (fmt == "png") io::write_png(out.path(frame_name(int(f), "png")), dn, m);
-      if (fmt == "fits") io::write_fits(out.path(frame_name(int(f), "fits")), dn, m);
+      if (fmt == "exr") io::write_exr(out.path(frame_file_name(int(f), ".exr")), dn, m, channels);
+      if (fmt == "png") io::write_png(out.path(frame_file_name(int(f), ".png")), dn, m);
+      if (fmt == "fits") io::write_fits(out.path(frame_file_name(int(f), ".fits")), dn, m);
     }
     dn = ImageF();
     opt.monitor.progress("frames", ++written, std::uint64_t(frames));

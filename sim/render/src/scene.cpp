@@ -66,6 +66,34 @@ void add_star(ImageD& img, const optics::Psf& psf, double x, double y, double el
   }
 }
 
+void add_instance(ImageD& img, const StarInstance& st, const optics::PixelAperture& ap) {
+  if (st.track.empty()) {
+    add_star(img, *st.psf, st.x_px, st.y_px, st.electrons, ap, st.window_radius_px);
+    return;
+  }
+  for (const auto& s : st.track) add_star(img, *st.psf, s.x_px, s.y_px, st.electrons * s.weight, ap, st.window_radius_px);
+}
+
+void instance_rows(const StarInstance& st, double& y_lo, double& y_hi) {
+  y_lo = y_hi = st.y_px;
+  for (const auto& s : st.track) {
+    y_lo = std::min(y_lo, s.y_px);
+    y_hi = std::max(y_hi, s.y_px);
+  }
+  y_lo -= st.window_radius_px;
+  y_hi += st.window_radius_px;
+}
+
+double instance_flux_on(const StarInstance& st, const Window& frame) {
+  auto on = [&](double x, double y) {
+    return std::clamp(flux_fraction_on(*st.psf, x, y, star_window(x, y, st.window_radius_px, frame)), 0.0, 1.0);
+  };
+  if (st.track.empty()) return st.electrons * on(st.x_px, st.y_px);
+  double f = 0;
+  for (const auto& s : st.track) f += s.weight * on(s.x_px, s.y_px);
+  return st.electrons * f;
+}
+
 SceneParts SceneParts::of(const scene::Scenario& s) {
   return {s.camera_model(), s.detector, s.render, s.exposure_s};
 }
@@ -162,7 +190,7 @@ void Scene::note_flux(const StarInstance& in, const std::string& where) {
 ImageD Scene::expected_electrons(const Window& w) const {
   ImageD img(w, 0.0);
   const auto ap = detector_->aperture();
-  for (const auto& st : stars_) add_star(img, *st.psf, st.x_px, st.y_px, st.electrons, ap, st.window_radius_px);
+  for (const auto& st : stars_) add_instance(img, st, ap);
   return img;
 }
 
@@ -189,9 +217,10 @@ void Scene::render_into(ImageF& out, std::uint32_t frame, std::uint64_t seed,
     const Window bw{w.x0, w.y0 + b * kBand, w.width, std::min(kBand, w.height - b * kBand)};
     ImageD e(bw, 0.0);
     for (const auto& st : stars_) {
-      const double r = st.window_radius_px;
-      if (st.y_px + r < bw.y0 - 1 || st.y_px - r > bw.y1() + 1) continue;
-      add_star(e, *st.psf, st.x_px, st.y_px, st.electrons, ap, r);
+      double lo = 0, hi = 0;
+      instance_rows(st, lo, hi);
+      if (hi < bw.y0 - 1 || lo > bw.y1() + 1) continue;
+      add_instance(e, st, ap);
     }
     const ImageF dn = detector_->expose(e, parts_.exposure_s, seed, frame, patterns);
     for (int y = 0; y < bw.height; ++y)

@@ -300,7 +300,7 @@ void ParamTable::check_table(const toml::table& t, const std::string& path) cons
       };
       if (it != ctx_->known.end())
         for (const auto& cand : it->second) consider(cand);
-      if (path.empty() && v.is_table() && !asked) {  // a whole section
+      if (path.empty() && (v.is_table() || v.is_array_of_tables()) && !asked) {  // a whole section ([[star]] too)
         os << origin_of(v, k.source().begin.line) << ": section [" << key << "]: ";
         if (std::find(ctx_->sections.begin(), ctx_->sections.end(), key) != ctx_->sections.end()) {
           os << "not read by " << ctx_->driver << " (remove it, or run the command that uses it)";

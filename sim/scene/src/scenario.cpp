@@ -400,7 +400,8 @@ StarSpec load_star(const ParamTable& t, std::int64_t id, const Scenario& s, cons
 const std::vector<std::string>& all_sections() {
   static const std::vector<std::string> s{"scene",     "camera", "photometry", "psf",          "detector", "render",
                                           "output",    "star",   "microstep",  "centroid",     "compensation",
-                                          "report",    "sweep",  "regress",    "fieldgrid"};
+                                          "report",    "sweep",  "regress",    "fieldgrid",    "sky",      "attitude",
+                                          "motion",    "starmap"};
   return s;
 }
 
@@ -410,6 +411,29 @@ Document make_document(const std::string& text, const std::string& file_name, co
   d.origins = apply_overrides(d.root, overrides);
   d.text = overrides.empty() ? text : to_toml_text(d.root);
   return d;
+}
+
+void load_output_settings(const ParamTable& o, OutputSettings& out) {
+  if (const auto f = o.opt_strings("formats")) {
+    if (f->empty()) o.fail("formats", "list at least one of \"exr\", \"png\", \"fits\"");
+    std::set<std::string> seen;
+    for (const auto& x : *f) {
+      if (x != "exr" && x != "png" && x != "fits") o.fail("formats", "'" + x + "' is not one of exr, png, fits");
+      if (!seen.insert(x).second) o.fail("formats", "'" + x + "' is listed twice");
+    }
+    out.formats = *f;
+  }
+  out.electrons_channel = o.get_bool("electrons_channel", out.electrons_channel);
+}
+
+// The render driver holds the full frame: expected electrons (double), the
+// fixed patterns (2 float), the noise-free electrons channel (double, then
+// float), the DN frame (float) and a writer's buffer (<= 8 bytes).
+void check_frame_memory(const Scenario& s) {
+  check_memory(kRenderBytesPerPixel * double(s.detector.sensor.width_px) * double(s.detector.sensor.height_px),
+               s.frame_where,
+               "a " + std::to_string(s.detector.sensor.width_px) + " x " + std::to_string(s.detector.sensor.height_px) +
+                   " px frame");
 }
 
 Scenario parse_scenario(const std::string& text, const std::string& file_name, const std::string& base_dir,
@@ -422,17 +446,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file_name, c
   const ParamTable sc = t.sub("scene");
   s.frames = int(sc.get_int_in("frames", s.frames, 1, 1000000));
 
-  const ParamTable o = t.sub("output");
-  if (const auto f = o.opt_strings("formats")) {
-    if (f->empty()) o.fail("formats", "list at least one of \"exr\", \"png\", \"fits\"");
-    std::set<std::string> seen;
-    for (const auto& x : *f) {
-      if (x != "exr" && x != "png" && x != "fits") o.fail("formats", "'" + x + "' is not one of exr, png, fits");
-      if (!seen.insert(x).second) o.fail("formats", "'" + x + "' is listed twice");
-    }
-    s.output.formats = *f;
-  }
-  s.output.electrons_channel = o.get_bool("electrons_channel", s.output.electrons_channel);
+  load_output_settings(t.sub("output"), s.output);
 
   const optics::Camera cam = s.camera_model();
   std::set<std::int64_t> ids;
@@ -444,15 +458,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file_name, c
                               " is used twice (ids default to the star's index in the file)");
   }
   t.check_unused();
-
-  // The render driver holds the full frame: expected electrons (double), the
-  // fixed patterns (2 float), the noise-free electrons channel (double, then
-  // float), the DN frame (float) and a writer's buffer (<= 8 bytes).
-  check_memory(kRenderBytesPerPixel * double(s.detector.sensor.width_px) * double(s.detector.sensor.height_px),
-               t.sub("camera").where("width_px") + ": key 'camera.width_px'",
-               "a " + std::to_string(s.detector.sensor.width_px) + " x " + std::to_string(s.detector.sensor.height_px) +
-                   " px frame");
-  return s;
+  return s;  // the render driver checks the frame's memory (check_frame_memory) once it knows its formats
 }
 
 Scenario parse_scenario_tables(const ParamTable& t, const std::string& text, const std::string& file_name,
@@ -460,6 +466,7 @@ Scenario parse_scenario_tables(const ParamTable& t, const std::string& text, con
   Scenario s;
   s.file = file_name;
   s.text = text;
+  s.frame_where = t.sub("camera").where("width_px") + ": key 'camera.width_px'";
 
   const ParamTable sc = t.sub("scene");
   s.exposure_s = sc.get_double_in("exposure_s", s.exposure_s, 0.0, 1e6, "s");
@@ -474,6 +481,7 @@ Scenario parse_scenario_tables(const ParamTable& t, const std::string& text, con
   s.render.flux_eps = r.get_double("flux_eps", s.render.flux_eps);
   if (!(s.render.flux_eps > 0 && s.render.flux_eps < 0.1)) r.fail("flux_eps", "must be in (0, 0.1)");
   s.render.max_radius_px = int(r.get_int_in("max_radius_px", s.render.max_radius_px, 1, 4096));
+  s.render.smear_step_px = r.get_double_in("smear_step_px", s.render.smear_step_px, 0.01, 10.0, "px");
   return s;
 }
 

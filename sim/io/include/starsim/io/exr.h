@@ -2,8 +2,8 @@
 // OpenEXR frames (written and read through OpenImageIO).
 // Layout: float32 channel "Y" holds the frame in meta.bunit (DN for ADC
 // output; "Y" so that any EXR viewer shows it as a grey image), plus one
-// float32 channel per extra plane (e.g. "electrons"). Lossless ZIP
-// compression, so values round-trip bit-exactly. The image origin (ROI
+// float32 channel per extra plane (e.g. "electrons"). Lossless compression
+// (PIZ for one channel, ZIP for several), so values round-trip bit-exactly. The image origin (ROI
 // position) is the EXR data-window origin. Metadata: string attributes
 // "starsim:*" (see frame.h), numbers in shortest round-trip decimal form.
 #include <filesystem>

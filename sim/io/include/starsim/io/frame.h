@@ -38,12 +38,14 @@ inline constexpr const char* kPixelConvention =
     "0-based, pixel centre at integer, x=column, y=row; FITS pixel = x+1";
 
 // A standard FITS keyword written as given (e.g. a WCS: CTYPE1, CRVAL1, ...):
-// a number when `text` is empty, else the string `text`.
+// a number when `text` is empty (an integer card when `integer`, e.g.
+// A_ORDER), else the string `text`.
 struct FitsKeyword {
   std::string key;  // 1-8 characters A-Z 0-9 - _
   double number = 0.0;
   std::string text;
   std::string comment;
+  bool integer = false;  // number is written as an integer (it must be one, |n| < 2^53)
   bool operator==(const FitsKeyword&) const = default;
 };
 

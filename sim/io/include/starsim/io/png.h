@@ -1,5 +1,6 @@
 #pragma once
-// PNG frames (through OpenImageIO), one grey channel holding the raw DN:
+// PNG frames, one grey channel holding the raw DN (written with zlib by
+// src/png_writer.cpp, read through OpenImageIO):
 // 8-bit samples when meta.adc_bits <= 8, 16-bit samples for 9..16 bits.
 // Values are NOT rescaled: a 12-bit frame's 4095 is stored as 4095 of 65535,
 // so it looks dark in a viewer but reads back exactly. Float frames

@@ -35,16 +35,23 @@ class RenderExperiment {
   std::vector<std::string> plan() const;
   ImageF run(std::size_t frame) const;
   std::vector<io::TruthRow> reduce(std::vector<ImageF> frames) const;
-  const ImageD& expected() const { return expected_; }
-  const detector::FixedPattern& patterns() const { return patterns_; }
+  // PRNU / DSNU of the seed on the full frame, computed once for runs of
+  // several frames; nullptr for one frame (then computed on the fly, band by band).
+  const detector::FixedPattern* patterns() const { return patterns_ ? &*patterns_ : nullptr; }
 
  private:
   const Scene& scene_;
   int frames_;
   std::uint64_t seed_;
-  ImageD expected_;                  // expected electrons of the full frame, once
-  detector::FixedPattern patterns_;  // PRNU / DSNU of the seed, once
+  std::optional<detector::FixedPattern> patterns_;
 };
+
+// "frame_0003" + suffix (".fits", "_quicklook.png", ...): the frame files of every driver.
+std::string frame_file_name(int frame, const char* suffix);
+// The formats to write: `given` (--format) or else the scenario's, each one of
+// exr, png, fits, at least one and none twice (InputError naming --format).
+std::vector<std::string> frame_formats(const std::vector<std::string>& given,
+                                       const std::vector<std::string>& scenario_formats);
 
 // Runs the job; returns a short human-readable summary. InputError on bad
 // input, OutputError when a file cannot be written (io/output_dir.h). The

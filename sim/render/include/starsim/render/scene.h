@@ -20,6 +20,13 @@
 
 namespace starsim::render {
 
+// One point of a moving star's track during the exposure: its position and
+// the share of the exposure's electrons it stands for (a quadrature weight).
+struct TrackSample {
+  double x_px = 0, y_px = 0;
+  double weight = 0;
+};
+
 struct StarInstance {
   std::int64_t id = 0;
   double x_px = 0, y_px = 0;                   // true position (light centroid), 0-based pixels
@@ -32,7 +39,18 @@ struct StarInstance {
   bool window_capped = false;                  // render.max_radius_px holds less than 1 - flux_eps
   bool in_frame = true;                        // (x_px, y_px) in [-0.5, W - 0.5) x [-0.5, H - 0.5)
   double flux_in_frame_e = 0;                  // electrons on the frame inside the window (100% fill)
+  // Motion smear: when not empty, the star is the weighted sum of its PSF at
+  // these points (weights sum to 1; x_px, y_px is then their weighted mean,
+  // the light centroid of the track); empty: a static star at (x_px, y_px).
+  std::vector<TrackSample> track;
 };
+
+// Adds a star instance (static or along its track) to `img`.
+void add_instance(ImageD& img, const StarInstance& star, const optics::PixelAperture& aperture);
+// Rows the instance's windows can touch: [y_lo, y_hi] (px).
+void instance_rows(const StarInstance& star, double& y_lo, double& y_hi);
+// Electrons of the instance on the pixels of `frame` inside its windows (100% fill).
+double instance_flux_on(const StarInstance& star, const Window& frame);
 
 // Adds electrons * (PSF integrated over each pixel's photosensitive area) to
 // the window image `img` for a star at (x, y): exact pixel integration of

@@ -60,6 +60,7 @@ struct StarSpec {
 struct RenderSettings {
   double flux_eps = 1e-9;        // window: flux outside the star window at most this (PSF radius hint)
   int max_radius_px = 64;        // window: half-size cap, px
+  double smear_step_px = 0.5;    // motion smear: track length per 3-point Gauss-Legendre segment, px
 };
 
 struct OutputSettings {
@@ -70,6 +71,7 @@ struct OutputSettings {
 struct Scenario {
   std::string file = "<default>";  // for messages
   std::string text;                // the TOML text (stored in outputs)
+  std::string frame_where;         // "FILE:LINE: key 'camera.width_px'", for the frame-size checks
   double exposure_s = 0.1;
   int frames = 1;
   std::uint64_t seed = 1;
@@ -111,6 +113,13 @@ Scenario parse_scenario(const std::string& text, const std::string& file_name, c
 class ParamTable;
 Scenario parse_scenario_tables(const ParamTable& root, const std::string& text, const std::string& file_name,
                                const std::string& base_dir = ".");
+// [output] formats and electrons_channel into `out`.
+void load_output_settings(const ParamTable& output, OutputSettings& out);
+// Refuses (InputError at camera.width_px) a frame that does not fit in memory
+// for a render driver (full-frame expected electrons, patterns, DN, writer).
+// The drivers call it once they know their formats, after loading the image
+// plugin if they need it, so that the check counts the plugin's libraries.
+void check_frame_memory(const Scenario& s);
 // The text of a scenario file (a regular file of at most kMaxScenarioBytes).
 std::string read_scenario_text(const std::string& path);
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "starsim/optics/camera.h"
+#include "starsim/sky/apparent.h"
 #include "starsim/sky/attitude.h"
 #include "starsim/sky/catalogue.h"
 
@@ -19,13 +20,16 @@ namespace starsim::sky {
 
 struct ProjectedStar {
   CatalogueStar star;
+  Vec3 direction{0, 0, 1};  // apparent direction (ICRS axes) that was projected
   double field_x_deg = 0, field_y_deg = 0;
   double x_px = 0, y_px = 0;
   bool in_frame = false;
 };
 
-// In catalogue order.
+// In catalogue order. Each star is seen at `epoch_jd` by an observer moving
+// at `observer_v_km_s` (apparent.h: proper motion, then aberration).
 std::vector<ProjectedStar> project_catalogue(const Catalogue& c, const Attitude& a, const optics::Camera& cam,
-                                             double margin_px = 16.0);
+                                             double margin_px = 16.0, double epoch_jd = kJ2000Jd,
+                                             const Vec3& observer_v_km_s = {0, 0, 0});
 
 }  // namespace starsim::sky

@@ -1,6 +1,7 @@
-// SVG -> PNG (svg_raster.h).
-#include "starsim/io/svg_raster.h"
-
+// The SVG plugin, libstarsim_svg.so: SVG -> PNG with librsvg and cairo
+// (svg_raster.h). A plugin, loaded on the first plot (plugins.h), because
+// librsvg's 49 shared libraries (cairo, pango, glib, X11, ICU) would
+// otherwise be loaded by every starsim process at start.
 #include <cairo.h>
 #include <librsvg/rsvg.h>
 
@@ -9,6 +10,7 @@
 #include <mutex>
 #include <string>
 
+#include "plugins.h"
 #include "starsim/core/error.h"
 
 namespace starsim::io {
@@ -23,7 +25,7 @@ cairo_status_t append(void* closure, const unsigned char* data, unsigned int len
 
 }  // namespace
 
-std::vector<unsigned char> svg_to_png(std::string_view svg, double scale) {
+std::vector<unsigned char> rasterise(std::string_view svg, double scale) {
   // librsvg and fontconfig initialise global state: one rasterisation at a time.
   static std::mutex mutex;
   std::lock_guard<std::mutex> lock(mutex);
@@ -56,3 +58,13 @@ std::vector<unsigned char> svg_to_png(std::string_view svg, double scale) {
 }
 
 }  // namespace starsim::io
+
+#ifndef STARSIM_VERSION
+#define STARSIM_VERSION "unknown"
+#endif
+
+extern "C" __attribute__((visibility("default"))) const starsim::io::svg_plugin::Api* starsim_svg_plugin_api() {
+  static const starsim::io::svg_plugin::Api api{starsim::io::svg_plugin::kAbi, STARSIM_VERSION,
+                                                &starsim::io::rasterise};
+  return &api;
+}

@@ -1,0 +1,206 @@
+// The `starsim starmap` driver (starmap.h): frames, WCS, truth, attitude,
+// quick-looks and regions, written atomically into one folder.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <optional>
+#include <sstream>
+
+#include "starsim/core/error.h"
+#include "starsim/io/exr.h"
+#include "starsim/io/fits.h"
+#include "starsim/io/frames.h"
+#include "starsim/io/output_dir.h"
+#include "starsim/io/png.h"
+#include "starsim/io/table.h"
+#include "starsim/render/render_job.h"
+#include "starsim/starmap/starmap.h"
+
+namespace starsim::starmap {
+
+namespace {
+
+std::string star_label(const StarTruth& t) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%lld V=%.2f", static_cast<long long>(t.id), t.vmag);
+  return buf;
+}
+
+io::Table truth_table() {
+  using io::ColumnType;
+  return io::Table("starmap_truth", {{"frame", "", ColumnType::Integer},
+                                     {"star_id", "", ColumnType::Integer},
+                                     {"x_px", "px", ColumnType::Real},
+                                     {"y_px", "px", ColumnType::Real},
+                                     {"flux_e", "electron", ColumnType::Real},
+                                     {"magnitude", "mag", ColumnType::Real},
+                                     {"field_x_deg", "deg", ColumnType::Real},
+                                     {"field_y_deg", "deg", ColumnType::Real},
+                                     {"in_frame", "", ColumnType::Integer},
+                                     {"flux_in_frame_e", "electron", ColumnType::Real},
+                                     {"saturated", "", ColumnType::Integer},
+                                     {"ra_deg", "deg", ColumnType::Real},
+                                     {"dec_deg", "deg", ColumnType::Real},
+                                     {"catalogue_ra_deg", "deg", ColumnType::Real},
+                                     {"catalogue_dec_deg", "deg", ColumnType::Real},
+                                     {"bv", "mag", ColumnType::Real},
+                                     {"x_start_px", "px", ColumnType::Real},
+                                     {"y_start_px", "px", ColumnType::Real},
+                                     {"x_mid_px", "px", ColumnType::Real},
+                                     {"y_mid_px", "px", ColumnType::Real},
+                                     {"x_end_px", "px", ColumnType::Real},
+                                     {"y_end_px", "px", ColumnType::Real}});
+}
+
+io::Table attitude_table() {
+  using io::ColumnType;
+  return io::Table("starmap_attitude", {{"frame", "", ColumnType::Integer},
+                                        {"t_mid_s", "s", ColumnType::Real},
+                                        {"date_obs", "UTC", ColumnType::Text},
+                                        {"ra_deg", "deg", ColumnType::Real},
+                                        {"dec_deg", "deg", ColumnType::Real},
+                                        {"roll_deg", "deg", ColumnType::Real},
+                                        {"qw", "", ColumnType::Real},
+                                        {"qx", "", ColumnType::Real},
+                                        {"qy", "", ColumnType::Real},
+                                        {"qz", "", ColumnType::Real},
+                                        {"stars", "", ColumnType::Integer},
+                                        {"stars_in_frame", "", ColumnType::Integer},
+                                        {"sip_order", "", ColumnType::Integer},
+                                        {"sip_max_residual_px", "px", ColumnType::Real}});
+}
+
+}  // namespace
+
+std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
+  if (opt.out_dir.empty()) throw InputError("--out: an output folder is required");
+  const std::vector<std::string> formats = render::frame_formats(opt.formats, s.base.output.formats);
+  const int frames = opt.frames.value_or(s.base.frames);
+  const std::uint64_t seed = opt.seed.value_or(s.base.seed);
+
+  // EXR goes through the image plugin: loaded before the memory check, which then counts its libraries.
+  if (std::find(formats.begin(), formats.end(), "exr") != formats.end()) io::preload_image_plugin();
+  scene::check_frame_memory(s.base);
+  const Starmap map(s);  // the catalogue is read (and refused) before any file is written
+  io::OutputDir out(opt.out_dir, {opt.force, "starmap"});
+  const render::Scene& base = map.scene();
+  const detector::Detector& det = base.detector();
+  const auto& dp = det.params();
+  // PRNU / DSNU once for a sequence; one frame computes them on the fly, band by band.
+  std::optional<detector::FixedPattern> fixed;
+  if (frames > 1) fixed = det.fixed_pattern(seed, base.frame());
+  const detector::FixedPattern* patterns = fixed ? &*fixed : nullptr;
+  const optics::Camera& cam = base.camera();
+
+  io::FrameMeta meta;
+  meta.exposure_s = s.base.exposure_s;
+  meta.gain_e_per_dn = dp.adc.gain_e_per_dn;
+  meta.read_noise_e = dp.noise.read_noise_e;
+  meta.saturate_dn = det.saturation_dn();
+  meta.adc_bits = dp.adc.adc_bits;
+  meta.seed = seed;
+  meta.scenario = s.base.text;
+  meta.extras["catalogue"] = map.catalogue().source;
+
+  io::Table truth = truth_table(), attitude = attitude_table();
+  const auto t0 = std::chrono::steady_clock::now();
+  std::size_t total_stars = 0, total_in = 0;
+  opt.monitor.progress("frames", 0, std::uint64_t(frames));
+  ImageF dn(base.frame());
+  for (int k = 0; k < frames; ++k) {
+    StarmapFrame f = map.frame(k, seed);
+    const render::Scene scene = base.with_stars(f.stars);
+    scene.render_into(dn, std::uint32_t(k), seed, patterns);
+    flag_saturated(f, dn, det.saturation_dn());
+    const Wcs wcs = tan_sip_wcs(f.attitude, cam);
+    if (wcs.sip_max_residual_px > 0.01)
+      opt.monitor.warning(render::frame_file_name(k, "") + ": the SIP fit of the camera's distortion leaves up to " +
+                          std::to_string(wcs.sip_max_residual_px) + " px (order 9)");
+
+    io::FrameMeta m = meta;
+    m.frame = k;
+    const sky::Quaternion q = f.attitude.quaternion();
+    const sky::Pointing pt = f.attitude.pointing();
+    // The attitude (ICRS -> camera, Hamilton, scalar first) in every format.
+    const double qv[4] = {q.w, q.x, q.y, q.z};
+    for (int i = 0; i < 4; ++i) {
+      char v[40];
+      std::snprintf(v, sizeof v, "%.17g", qv[i]);
+      m.extras[std::string("attitude_q") + "wxyz"[i]] = v;
+    }
+    m.extras["date_obs"] = f.date_obs;
+    m.keywords = wcs.keywords;
+    m.keywords.push_back({"DATE-OBS", 0.0, f.date_obs, "UTC start of the exposure", false});
+    m.keywords.push_back({"MJD-OBS", f.mjd_obs, "", "[d] MJD (UTC) start of the exposure", false});
+    if (s.base.camera.pixel_pitch_m) {
+      const double pitch_um = *s.base.camera.pixel_pitch_m * 1e6;
+      m.keywords.push_back({"FOCALLEN", cam.focal_length_px() * pitch_um * 1e-3, "", "[mm] focal length", false});
+      m.keywords.push_back({"XPIXSZ", pitch_um, "", "[um] pixel size along x", false});
+      m.keywords.push_back({"YPIXSZ", pitch_um, "", "[um] pixel size along y", false});
+    }
+    m.keywords.push_back({"BIAS", dp.adc.bias_dn, "", "[ADU] bias (offset) of every pixel", false});
+
+    std::vector<io::Channel> channels;
+    for (const auto& fmt : formats) {
+      if (fmt == "exr") {
+        if (s.base.output.electrons_channel && channels.empty())
+          channels.push_back({"electrons",
+                              convert<float>(det.mean_electrons(scene.expected_electrons(base.frame()),
+                                                                s.base.exposure_s, seed, patterns)),
+                              "electron"});
+        io::write_exr(out.path(render::frame_file_name(k, ".exr")), dn, m, channels);
+      }
+      if (fmt == "png") io::write_png(out.path(render::frame_file_name(k, ".png")), dn, m);
+      if (fmt == "fits") io::write_fits(out.path(render::frame_file_name(k, ".fits")), dn, m);
+    }
+    std::vector<Mark> marks;
+    std::size_t in = 0;
+    for (const auto& t : f.truth) {
+      in += t.in_frame;
+      if (t.in_frame && t.vmag < s.output.mark_mag_limit) marks.push_back({t.x_px, t.y_px, star_label(t)});
+    }
+    if (s.output.quicklook) {
+      io::FrameMeta qm;
+      qm.adc_bits = 8;
+      qm.bunit = "quick-look (asinh stretch)";
+      qm.frame = k;
+      qm.seed = seed;
+      io::write_png(out.path(render::frame_file_name(k, "_quicklook.png")), quicklook(dn, marks, s.output.look), qm);
+    }
+    if (s.output.regions)
+      io::write_text_atomic(out.path(render::frame_file_name(k, ".reg")), ds9_regions(marks, s.output.look.marker_radius_px));
+
+    for (const auto& t : f.truth)
+      truth.add_row({t.frame, t.id, t.x_px, t.y_px, t.flux_e, t.vmag, t.field_x_deg, t.field_y_deg,
+                     std::int64_t(t.in_frame), t.flux_in_frame_e, std::int64_t(t.saturated), t.ra_deg, t.dec_deg,
+                     t.catalogue_ra_deg, t.catalogue_dec_deg, t.bv, t.x_start_px, t.y_start_px, t.x_mid_px,
+                     t.y_mid_px, t.x_end_px, t.y_end_px});
+    attitude.add_row({std::int64_t(k), f.t_mid_s, f.date_obs, pt.ra_deg, pt.dec_deg, pt.roll_deg, q.w, q.x, q.y, q.z,
+                      std::int64_t(f.truth.size()), std::int64_t(in), std::int64_t(wcs.sip_order),
+                      wcs.sip_max_residual_px});
+    total_stars += f.truth.size();
+    total_in += in;
+    opt.monitor.progress("frames", std::uint64_t(k + 1), std::uint64_t(frames));
+  }
+  io::write_text_atomic(out.path("truth.csv"), truth.to_csv());
+  io::write_text_atomic(out.path("truth.json"), truth.to_json().dump(1) + "\n");
+  io::write_text_atomic(out.path("attitude.csv"), attitude.to_csv());
+  io::write_text_atomic(out.path("attitude.json"), attitude.to_json().dump(1) + "\n");
+  io::write_text_atomic(out.path("scenario.toml"), s.base.text);
+  out.commit();
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::ostringstream note;
+  note << "rendered and wrote " << frames << " star map(s) in " << std::setprecision(3) << secs << " s";
+  opt.monitor.note(note.str());
+
+  std::ostringstream os;
+  os << "starsim starmap: " << frames << " frame(s) of " << base.frame().width << " x " << base.frame().height
+     << " px from " << map.catalogue().source << " (" << map.catalogue().stars.size() << " stars to V "
+     << s.sky.mag_limit << "), " << total_in << " star(s) on the frames (" << total_stars
+     << " with the margin), seed " << seed << " -> " << opt.out_dir << "\n";
+  return os.str();
+}
+
+}  // namespace starsim::starmap

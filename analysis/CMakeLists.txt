@@ -1,5 +1,5 @@
 # analysis depends only on core's image type and plain data, so it runs
-# unchanged on real camera frames. OpenCV stays private (connected components).
+# unchanged on real camera frames.
 starsim_add_module(analysis
   SOURCES
     src/segment_background.cpp src/segment.cpp
@@ -8,6 +8,4 @@ starsim_add_module(analysis
     src/fit.cpp src/compensation.cpp src/compensation_microstep.cpp src/compensation_series.cpp
     src/compensation_integrated.cpp src/compensation_fourier2d.cpp src/compensation_metrics.cpp
     src/compensation_json.cpp src/compensation_field.cpp
-  PUBLIC_DEPS starsim::core Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE_DEPS opencv_core opencv_imgproc)
-target_include_directories(starsim_analysis SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  PUBLIC_DEPS starsim::core Eigen3::Eigen nlohmann_json::nlohmann_json)

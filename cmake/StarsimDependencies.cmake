@@ -1,7 +1,6 @@
 # All dependencies come from Debian 12 packages (see scripts/setup-debian.sh).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 find_package(OpenImageIO REQUIRED)   # needs openimageio-tools for its config to load
 find_package(OpenEXR REQUIRED)
 find_package(tomlplusplus REQUIRED)

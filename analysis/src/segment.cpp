@@ -1,4 +1,4 @@
-// Segmentation: threshold + 8-connected components (OpenCV), area limits, flags.
+// Segmentation: threshold + 8-connected components, area limits, flags.
 //   name            unit  default
 //   threshold_mode  -     sigma (fixed | sigma)
 //   threshold_dn    DN    0
@@ -13,12 +13,84 @@
 #include <limits>
 #include <stdexcept>
 
-#include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "starsim/core/error.h"
 
 namespace starsim::analysis {
+
+namespace {
+
+// 8-connected components of the pixels at or above `thr`: the classic two
+// passes with union-find (Rosenfeld & Pfaltz 1966; Wu, Otoo & Suzuki 2009),
+// labels 1..n-1 numbered in raster order of each component's first pixel,
+// 0 = background. Returns n (the number of labels including the background).
+struct Component {
+  int area = 0, x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // bounding box [x0, x1] x [y0, y1]
+};
+
+int label_components(const ImageF& img, double thr, std::vector<int>& lab, std::vector<Component>& comp) {
+  const int W = img.width(), H = img.height();
+  lab.assign(std::size_t(W) * std::size_t(H), 0);
+  std::vector<int> parent{0};
+  auto find = [&](int a) {
+    while (parent[std::size_t(a)] != a) a = parent[std::size_t(a)] = parent[std::size_t(parent[std::size_t(a)])];
+    return a;
+  };
+  auto unite = [&](int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::size_t(std::max(a, b))] = std::min(a, b);
+    return std::min(a, b);
+  };
+  for (int y = 0; y < H; ++y) {
+    const float* src = img.row(y);
+    int* row = lab.data() + std::size_t(y) * std::size_t(W);
+    const int* up = y > 0 ? row - W : nullptr;
+    for (int x = 0; x < W; ++x) {
+      if (!(src[x] >= thr)) continue;
+      int l = 0;
+      auto join = [&](int n) {
+        if (n) l = l ? unite(l, n) : find(n);
+      };
+      if (x > 0) join(row[x - 1]);
+      if (up) {
+        if (x > 0) join(up[x - 1]);
+        join(up[x]);
+        if (x + 1 < W) join(up[x + 1]);
+      }
+      if (!l) {
+        l = int(parent.size());
+        parent.push_back(l);
+      }
+      row[x] = l;
+    }
+  }
+  // Final labels in raster order of first appearance, and the statistics.
+  std::vector<int> final_of(parent.size(), 0);
+  comp.assign(1, Component{});
+  for (int y = 0; y < H; ++y) {
+    int* row = lab.data() + std::size_t(y) * std::size_t(W);
+    for (int x = 0; x < W; ++x) {
+      if (!row[x]) continue;
+      const int r = find(row[x]);
+      int& f = final_of[std::size_t(r)];
+      if (!f) {
+        f = int(comp.size());
+        comp.push_back({0, x, y, x, y});
+      }
+      row[x] = f;
+      Component& c = comp[std::size_t(f)];
+      ++c.area;
+      c.x0 = std::min(c.x0, x);
+      c.x1 = std::max(c.x1, x);
+      c.y1 = y;  // rows are visited in order
+    }
+  }
+  return int(comp.size());
+}
+
+}  // namespace
 
 ThresholdMode parse_threshold_mode(const std::string& s) {
   if (s == "fixed") return ThresholdMode::Fixed;
@@ -55,14 +127,9 @@ Segmentation segment(const ImageF& img, const SegmentParams& p, const Background
   const double thr = out.threshold_dn;
 
   const int W = img.width(), H = img.height();
-  cv::Mat mask(H, W, CV_8U);
-  for (int y = 0; y < H; ++y) {
-    const float* src = img.row(y);
-    auto* dst = mask.ptr<std::uint8_t>(y);
-    for (int x = 0; x < W; ++x) dst[x] = src[x] >= thr ? 255 : 0;
-  }
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  std::vector<int> labels;
+  std::vector<Component> stats;
+  const int n = label_components(img, thr, labels, stats);
 
   // Per-label sums in one pass over the labelled image (label 0 = background).
   struct Acc {
@@ -72,7 +139,7 @@ Segmentation segment(const ImageF& img, const SegmentParams& p, const Background
   std::vector<Acc> acc(std::size_t(std::max(n, 1)));
   for (int y = 0; y < H; ++y) {
     const float* src = img.row(y);
-    const int* lab = labels.ptr<int>(y);
+    const int* lab = labels.data() + std::size_t(y) * std::size_t(W);
     for (int x = 0; x < W; ++x) {
       const int l = lab[x];
       if (l == 0) continue;
@@ -97,7 +164,8 @@ Segmentation segment(const ImageF& img, const SegmentParams& p, const Background
   const Window fr = frame.empty() ? img.window() : frame;
   const int ox = img.origin_x(), oy = img.origin_y();
   for (int l = 1; l < n; ++l) {
-    const int area = stats.at<int>(l, cv::CC_STAT_AREA);
+    const Component& c = stats[std::size_t(l)];
+    const int area = c.area;
     if (area < p.min_area_px) {
       ++out.rejected_small;
       continue;
@@ -108,8 +176,7 @@ Segmentation segment(const ImageF& img, const SegmentParams& p, const Background
     }
     const Acc& a = acc[std::size_t(l)];
     Blob b;
-    const int left = stats.at<int>(l, cv::CC_STAT_LEFT), top = stats.at<int>(l, cv::CC_STAT_TOP);
-    const int bw = stats.at<int>(l, cv::CC_STAT_WIDTH), bh = stats.at<int>(l, cv::CC_STAT_HEIGHT);
+    const int left = c.x0, top = c.y0, bw = c.x1 - c.x0 + 1, bh = c.y1 - c.y0 + 1;
     b.bbox = {ox + left, oy + top, bw, bh};
     b.area = area;
     b.peak_dn = a.peak;

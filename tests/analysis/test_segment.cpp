@@ -2,7 +2,10 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <set>
 #include <stdexcept>
+#include <tuple>
+#include <vector>
 
 #include "starsim/analysis/segment.h"
 #include "starsim/core/error.h"
@@ -237,4 +240,54 @@ TEST_CASE("segmentation rejects empty images and invalid parameters", "[segment]
   CHECK(key_of(p) == "clip_sigma");
   CHECK_THROWS_AS(parse_threshold_mode("otsu"), ParamError);
   CHECK(parse_background_estimator("mode") == BackgroundEstimator::Mode);
+}
+
+TEST_CASE("8-connected components match a flood fill on random masks: areas, boxes, diagonal links",
+          "[segment]") {
+  // Random binary images (densities around the percolation threshold make
+  // large, tangled components), segmented with a fixed threshold of 0.5 and
+  // no area limits, against a plain breadth-first flood fill.
+  for (int trial = 0; trial < 6; ++trial) {
+    const int W = 37 + 11 * trial, H = 29 + 7 * trial;
+    ImageF img(W, H, 0.0f);
+    std::uint64_t state = 0x9E3779B97F4A7C15ull * std::uint64_t(trial + 1);
+    const double density = 0.2 + 0.08 * trial;
+    for (std::size_t i = 0; i < img.size(); ++i) {
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      img.data()[i] = double(state >> 11) / 9007199254740992.0 < density ? 1.0f + float(i % 7) : 0.0f;
+    }
+    analysis::SegmentParams p;
+    p.threshold_mode = analysis::ThresholdMode::Fixed;
+    p.threshold_dn = 0.5;
+    p.min_area_px = 1;
+    analysis::Background bg;  // level 0
+    const analysis::Segmentation s = analysis::segment(img, p, bg, img.window());
+    // Flood fill.
+    std::vector<int> seen(img.size(), 0);
+    std::multiset<std::tuple<int, int, int, int, int>> expect;  // area, x0, y0, w, h
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        if (img.row(y)[x] < 0.5f || seen[std::size_t(y) * W + x]) continue;
+        std::vector<std::pair<int, int>> q{{x, y}};
+        seen[std::size_t(y) * W + x] = 1;
+        int x0 = x, x1 = x, y0 = y, y1 = y;
+        for (std::size_t k = 0; k < q.size(); ++k) {
+          const auto [cx, cy] = q[k];
+          x0 = std::min(x0, cx), x1 = std::max(x1, cx), y0 = std::min(y0, cy), y1 = std::max(y1, cy);
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int nx = cx + dx, ny = cy + dy;
+              if (nx < 0 || ny < 0 || nx >= W || ny >= H || img.row(ny)[nx] < 0.5f) continue;
+              if (seen[std::size_t(ny) * W + nx]) continue;
+              seen[std::size_t(ny) * W + nx] = 1;
+              q.emplace_back(nx, ny);
+            }
+        }
+        expect.insert({int(q.size()), x0, y0, x1 - x0 + 1, y1 - y0 + 1});
+      }
+    std::multiset<std::tuple<int, int, int, int, int>> got;
+    for (const auto& b : s.blobs) got.insert({b.area, b.bbox.x0, b.bbox.y0, b.bbox.width, b.bbox.height});
+    INFO("trial " << trial << ": " << expect.size() << " components");
+    CHECK(got == expect);
+  }
 }

@@ -1,6 +1,9 @@
 // The `starsim starmap` driver (starmap.h): frames, WCS, truth, attitude,
 // quick-looks and regions, written atomically into one folder.
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -108,8 +111,18 @@ std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   std::size_t total_stars = 0, total_in = 0;
   opt.monitor.progress("frames", 0, std::uint64_t(frames));
-  ImageF dn(base.frame());
-  for (int k = 0; k < frames; ++k) {
+  // Frames are built, rendered and written in parallel, each by one worker
+  // (its render is banded in parallel too); the tables are assembled in frame
+  // order afterwards, so the folder does not depend on the thread count.
+  struct FrameRows {
+    std::vector<std::vector<io::Cell>> truth;
+    std::vector<io::Cell> attitude;
+    std::size_t stars = 0, in = 0;
+  };
+  std::vector<FrameRows> rows(static_cast<std::size_t>(frames));
+  std::atomic<std::uint64_t> done{0};
+  tbb::parallel_for(0, frames, 1, [&](int k) {
+    ImageF dn(base.frame());
     StarmapFrame f = map.frame(k, seed);
     const render::Scene scene = base.with_stars(f.stars);
     scene.render_into(dn, std::uint32_t(k), seed, patterns);
@@ -172,17 +185,24 @@ std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
     if (s.output.regions)
       io::write_text_atomic(out.path(render::frame_file_name(k, ".reg")), ds9_regions(marks, s.output.look.marker_radius_px));
 
+    FrameRows& r = rows[static_cast<std::size_t>(k)];
     for (const auto& t : f.truth)
-      truth.add_row({t.frame, t.id, t.x_px, t.y_px, t.flux_e, t.vmag, t.field_x_deg, t.field_y_deg,
+      r.truth.push_back({t.frame, t.id, t.x_px, t.y_px, t.flux_e, t.vmag, t.field_x_deg, t.field_y_deg,
                      std::int64_t(t.in_frame), t.flux_in_frame_e, std::int64_t(t.saturated), t.ra_deg, t.dec_deg,
                      t.catalogue_ra_deg, t.catalogue_dec_deg, t.bv, t.x_start_px, t.y_start_px, t.x_mid_px,
                      t.y_mid_px, t.x_end_px, t.y_end_px});
-    attitude.add_row({std::int64_t(k), f.t_mid_s, f.date_obs, pt.ra_deg, pt.dec_deg, pt.roll_deg, q.w, q.x, q.y, q.z,
+    r.attitude = {std::int64_t(k), f.t_mid_s, f.date_obs, pt.ra_deg, pt.dec_deg, pt.roll_deg, q.w, q.x, q.y, q.z,
                       std::int64_t(f.truth.size()), std::int64_t(in), std::int64_t(wcs.sip_order),
-                      wcs.sip_max_residual_px});
-    total_stars += f.truth.size();
-    total_in += in;
-    opt.monitor.progress("frames", std::uint64_t(k + 1), std::uint64_t(frames));
+                      wcs.sip_max_residual_px};
+    r.stars = f.truth.size();
+    r.in = in;
+    opt.monitor.progress("frames", ++done, std::uint64_t(frames));
+  });
+  for (auto& r : rows) {
+    for (auto& row : r.truth) truth.add_row(std::move(row));
+    attitude.add_row(std::move(r.attitude));
+    total_stars += r.stars;
+    total_in += r.in;
   }
   io::write_text_atomic(out.path("truth.csv"), truth.to_csv());
   io::write_text_atomic(out.path("truth.json"), truth.to_json().dump(1) + "\n");

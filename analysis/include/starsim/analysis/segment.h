@@ -26,7 +26,7 @@
 //   min_area_px     px    3         smaller blobs are rejected (hot pixels, noise)
 //   max_area_px     px    0         larger blobs are rejected; 0 = no limit
 //   saturation_dn   DN    +inf      f >= saturation_dn flags the blob saturated
-// Connected components: OpenCV connectedComponentsWithStats, 8-connectivity.
+// Connected components: 8-connectivity, two passes with union-find (segment.cpp).
 #include <cstddef>
 #include <cstdint>
 #include <limits>

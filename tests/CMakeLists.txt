@@ -116,6 +116,14 @@ foreach(_t wcs reproducible outputs)
   set_tests_properties("cli: starmap: ${_t}" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endforeach()
 
+# The analysis library against SEP (python3-sep), issue 12's oracle.
+add_executable(background_map_tool analysis/background_map_tool.cpp)
+target_link_libraries(background_map_tool PRIVATE starsim::analysis starsim::io)
+add_test(NAME "cli: the mesh background agrees with SEP's on a star map"
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/extract_oracles.py $<TARGET_FILE:starsim_cli>
+                 $<TARGET_FILE:background_map_tool> ${CMAKE_CURRENT_BINARY_DIR}/cli-work/oracle-background background)
+set_tests_properties("cli: the mesh background agrees with SEP's on a star map" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
 add_test(NAME "cli: truth.csv loads with astropy's default reader"
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/truth_readers.py $<TARGET_FILE:starsim_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-work/truth)

@@ -29,7 +29,8 @@ struct Component {
   int area = 0, x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // bounding box [x0, x1] x [y0, y1]
 };
 
-int label_components(const ImageF& img, double thr, std::vector<int>& lab, std::vector<Component>& comp) {
+template <class Above>
+int label_components(const ImageF& img, const Above& above, std::vector<int>& lab, std::vector<Component>& comp) {
   const int W = img.width(), H = img.height();
   lab.assign(std::size_t(W) * std::size_t(H), 0);
   std::vector<int> parent{0};
@@ -48,7 +49,7 @@ int label_components(const ImageF& img, double thr, std::vector<int>& lab, std::
     int* row = lab.data() + std::size_t(y) * std::size_t(W);
     const int* up = y > 0 ? row - W : nullptr;
     for (int x = 0; x < W; ++x) {
-      if (!(src[x] >= thr)) continue;
+      if (!above(x, y, src[x])) continue;
       int l = 0;
       auto join = [&](int n) {
         if (n) l = l ? unite(l, n) : find(n);
@@ -116,20 +117,16 @@ Segmentation segment(const ImageF& img, const SegmentParams& p, const Window& fr
   return segment(img, p, estimate_background(img, p.background), frame);
 }
 
-Segmentation segment(const ImageF& img, const SegmentParams& p, const Background& bg,
-                     const Window& frame) {
-  p.validate();
-  if (img.empty()) throw std::invalid_argument("segment: empty image");
-  Segmentation out;
-  out.background = bg;
-  out.threshold_dn =
-      p.threshold_mode == ThresholdMode::Fixed ? p.threshold_dn : bg.level_dn + p.k_sigma * bg.sigma_dn;
-  const double thr = out.threshold_dn;
-
+// The segmentation with a per-pixel test `above(x, y, f)` (the threshold) and
+// level `level(x, y)` (what flux and barycentre are measured from); x, y are
+// indices into img. `out` holds the background and threshold already.
+template <class Above, class Level>
+Segmentation segment_impl(const ImageF& img, const SegmentParams& p, Segmentation out, const Above& above,
+                          const Level& level, const Window& frame) {
   const int W = img.width(), H = img.height();
   std::vector<int> labels;
   std::vector<Component> stats;
-  const int n = label_components(img, thr, labels, stats);
+  const int n = label_components(img, above, labels, stats);
 
   // Per-label sums in one pass over the labelled image (label 0 = background).
   struct Acc {
@@ -150,7 +147,7 @@ Segmentation segment(const ImageF& img, const SegmentParams& p, const Background
         a.px = x;
         a.py = y;
       }
-      const double v = f - bg.level_dn;
+      const double v = f - level(x, y);
       a.flux += v;
       if (v > 0) {
         a.sw += v;
@@ -200,6 +197,38 @@ Segmentation segment(const ImageF& img, const SegmentParams& p, const Background
   std::stable_sort(out.blobs.begin(), out.blobs.end(),
                    [](const Blob& a, const Blob& b) { return a.flux_dn > b.flux_dn; });
   return out;
+}
+
+Segmentation segment(const ImageF& img, const SegmentParams& p, const Background& bg,
+                     const Window& frame) {
+  p.validate();
+  if (img.empty()) throw std::invalid_argument("segment: empty image");
+  Segmentation out;
+  out.background = bg;
+  out.threshold_dn =
+      p.threshold_mode == ThresholdMode::Fixed ? p.threshold_dn : bg.level_dn + p.k_sigma * bg.sigma_dn;
+  const double thr = out.threshold_dn, lev = bg.level_dn;
+  return segment_impl(
+      img, p, std::move(out), [thr](int, int, float f) { return f >= thr; }, [lev](int, int) { return lev; }, frame);
+}
+
+Segmentation segment(const ImageF& img, const SegmentParams& p, const BackgroundMap& map, const Window& frame) {
+  p.validate();
+  if (img.empty()) throw std::invalid_argument("segment: empty image");
+  if (map.level.window() != img.window() || map.rms.window() != img.window())
+    throw std::invalid_argument("segment: the background map is not of this image's window");
+  Segmentation out;
+  out.background.level_dn = map.global_level;
+  out.background.sigma_dn = map.global_rms;
+  const bool fixed = p.threshold_mode == ThresholdMode::Fixed;
+  out.threshold_dn = map.global_level + (fixed ? p.threshold_dn : p.k_sigma * map.global_rms);
+  const double k = p.k_sigma, t = p.threshold_dn;
+  const ImageF &lv = map.level, &rms = map.rms;
+  auto above = [&](int x, int y, float f) {
+    const double l = lv.row(y)[x];
+    return fixed ? f - l >= t : f >= l + k * rms.row(y)[x];
+  };
+  return segment_impl(img, p, std::move(out), above, [&](int x, int y) { return double(lv.row(y)[x]); }, frame);
 }
 
 Window centroid_window(const Blob& b, int half_width_px) {

@@ -109,7 +109,6 @@ def test_outputs():
     out = os.path.join(WORK, "outputs")
     if not starmap(out, "--format", "png", "--set", "starmap.mark_mag_limit=5.0"):
         return
-    from astropy.io import fits  # noqa: F401 (astropy present)
     import numpy as np
     truth = rows(os.path.join(out, "truth.csv"))
     marked = truth[(truth["in_frame"] == 1) & (truth["magnitude"] < 5.0)]
@@ -137,9 +136,8 @@ def test_outputs():
 TESTS = {"wcs": test_wcs, "reproducible": test_reproducible, "outputs": test_outputs}
 
 if __name__ == "__main__":
-    try:
-        import astropy  # noqa: F401
-    except ImportError:
+    import importlib.util
+    if not importlib.util.find_spec("astropy"):
         print("astropy missing: skipped")
         sys.exit(77)
     sys.exit(run_named(TESTS, WORK, sys.argv[3:]))

@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "starsim/analysis/background_map.h"
 #include "starsim/core/image.h"
 
 namespace starsim::analysis {
@@ -108,6 +109,13 @@ struct Segmentation {
 Segmentation segment(const ImageF& img, const SegmentParams& p, const Window& frame = {});
 // Same with a background already known (no estimation).
 Segmentation segment(const ImageF& img, const SegmentParams& p, const Background& bg,
+                     const Window& frame = {});
+// Same on a background that varies (background_map.h): a pixel is set if
+// f >= level(x, y) + k_sigma * rms(x, y) ("sigma"), or f - level(x, y) >=
+// threshold_dn ("fixed": above the local level); flux and barycentre are
+// measured from level(x, y). The Segmentation's background and threshold are
+// the map's global values. std::invalid_argument unless the maps cover img's window.
+Segmentation segment(const ImageF& img, const SegmentParams& p, const BackgroundMap& map,
                      const Window& frame = {});
 
 // Centroiding ROI for a blob: the square of side 2*half_width_px + 1 centred on

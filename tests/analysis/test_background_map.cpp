@@ -102,7 +102,7 @@ TEST_CASE("bad mesh parameters are refused by name", "[background_map][errors]")
   CHECK_THROWS_AS(estimate_background_map(ImageF(), {}), std::invalid_argument);
 }
 
-TEST_CASE("on a strong gradient, segmentation on the mesh map finds every star and nothing else; one level cannot",
+TEST_CASE("on a strong gradient, segmentation on the mesh map finds every star and nothing else, one level cannot",
           "[background_map][segment]") {
   // Background from 100 to 250 DN across 512 px (stray light), noise 5 DN, 25 stars of peak 60 DN (12 sigma);
   // 32 px boxes, so the gradient inside a box (9 DN) adds little to its rms.

@@ -144,8 +144,8 @@ int main(int argc, char** argv) {
 
   // (a) In-process star maps.
   {
-    auto scn = starsim::starmap::default_starmap_scenario(
-        {});  // Orion's scenario; attitudes drawn per frame, no smear, as the reference
+    // Orion's scenario with a random attitude per frame, no smear and no distortion, as the reference.
+    auto scn = starsim::starmap::default_starmap_scenario();
     scn.attitude.random = true;
     scn.motion.rate_rad_s = {0, 0, 0};
     scn.base.camera.k1 = 0;

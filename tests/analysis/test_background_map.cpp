@@ -36,7 +36,7 @@ TEST_CASE("the mesh background follows a smooth background within 0.25 sigma and
   const double sigma = 4.0;
   const ImageF img = frame(320, 256, sigma, false, 5);
   BackgroundMapParams p;
-  p.filter_boxes = 1;  // the median filter is checked below: at the mesh's edges it follows a gradient less well
+  p.filter_boxes = 1;  // no filter: the box estimates and the splines alone (the filter is checked below)
   const BackgroundMap m = estimate_background_map(img, p);
   CHECK(m.nx == 5);
   CHECK(m.ny == 4);

@@ -18,3 +18,8 @@ target_link_libraries(bench_starmap PRIVATE starsim::starmap CLI11::CLI11 nlohma
 target_compile_definitions(bench_starmap PRIVATE STARSIM_CLI="$<TARGET_FILE:starsim_cli>"
                            STARSIM_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/reference/frames_numpy_astropy.py")
 add_dependencies(bench_starmap starsim_cli)
+add_executable(bench_extract bench_extract.cpp)
+target_link_libraries(bench_extract PRIVATE starsim::analysis starsim::io CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
+target_compile_definitions(bench_extract PRIVATE STARSIM_CLI="$<TARGET_FILE:starsim_cli>"
+                           STARSIM_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/reference/extract_sep.py")
+add_dependencies(bench_extract starsim_cli)

@@ -116,6 +116,14 @@ foreach(_t wcs reproducible outputs)
   set_tests_properties("cli: starmap: ${_t}" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endforeach()
 
+# `starsim extract`: outputs, reproducible folders, the compensation model.
+foreach(_t outputs reproducible model)
+  add_test(NAME "cli: extract: ${_t}"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/extract_checks.py $<TARGET_FILE:starsim_cli>
+                   ${CMAKE_CURRENT_BINARY_DIR}/cli-work/extract-${_t} ${_t})
+  set_tests_properties("cli: extract: ${_t}" PROPERTIES TIMEOUT 300)
+endforeach()
+
 # The analysis library against SEP (python3-sep), issue 12's oracle.
 add_executable(background_map_tool analysis/background_map_tool.cpp)
 target_link_libraries(background_map_tool PRIVATE starsim::analysis starsim::io)
@@ -123,6 +131,15 @@ add_test(NAME "cli: the mesh background agrees with SEP's on a star map"
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/extract_oracles.py $<TARGET_FILE:starsim_cli>
                  $<TARGET_FILE:background_map_tool> ${CMAKE_CURRENT_BINARY_DIR}/cli-work/oracle-background background)
 set_tests_properties("cli: the mesh background agrees with SEP's on a star map" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+add_test(NAME "cli: starsim extract is as complete as SEP and SExtractor and as accurate or better"
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/extract_oracles.py $<TARGET_FILE:starsim_cli>
+                 $<TARGET_FILE:background_map_tool> ${CMAKE_CURRENT_BINARY_DIR}/cli-work/oracle-extraction extraction)
+set_tests_properties("cli: starsim extract is as complete as SEP and SExtractor and as accurate or better"
+                     PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+add_test(NAME "cli: starsim extract resolves close pairs as SExtractor does"
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/extract_oracles.py $<TARGET_FILE:starsim_cli>
+                 $<TARGET_FILE:background_map_tool> ${CMAKE_CURRENT_BINARY_DIR}/cli-work/oracle-deblending deblending)
+set_tests_properties("cli: starsim extract resolves close pairs as SExtractor does" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 add_test(NAME "cli: truth.csv loads with astropy's default reader"
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/truth_readers.py $<TARGET_FILE:starsim_cli>

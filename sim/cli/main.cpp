@@ -29,6 +29,7 @@
 #include "commands.h"
 #include "starsim/core/error.h"
 #include "starsim/experiments/compensate.h"
+#include "starsim/experiments/extract_run.h"
 #include "starsim/experiments/microstep_report.h"
 #include "starsim/experiments/microstep_scenario.h"
 #include "starsim/io/frames.h"
@@ -359,6 +360,35 @@ int main(int argc, char** argv) {
   comp->add_option("--out", comp_out, "output CSV (default: standard output)");
   common(comp);
 
+  // extract
+  auto* ext = app.add_subcommand("extract", "extract sources from frames (starsim's or a camera's): background mesh, "
+                                            "deblending, centroids with uncertainties, compensation");
+  starsim::experiments::ExtractOptions xo;
+  std::optional<double> x_k, x_thr, x_fwhm, x_gain, x_sat, x_mincont;
+  std::optional<int> x_box, x_fbox, x_minarea, x_maxarea, x_nthresh, x_margin;
+  ext->add_option("frames", xo.frames, "frame files: .fits .fit .fts .fz .png .exr .tif .tiff")->required();
+  ext->add_option("--out", xo.out_dir, "output folder (replaced as a whole by the new run)");
+  ext->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
+  ext->add_option("--centroider", xo.centroider_text,
+                  "threshold_cog, cog, squared_cog, windowed_cog, gauss_fit (default), or a JSON file of the "
+                  "centroider form (see starsim microstep's models)");
+  ext->add_option("--model", xo.model_json,
+                  "compensation model or correction set JSON (starsim microstep's models/): adds x_corrected, "
+                  "y_corrected");
+  ext->add_option("--k-sigma", x_k, "detection threshold in background rms (default 3)");
+  ext->add_option("--threshold-dn", x_thr, "fixed detection threshold in DN above the local background instead");
+  ext->add_option("--filter-fwhm", x_fwhm, "Gaussian detection filter FWHM in px, 0 = none (default 2)");
+  ext->add_option("--box", x_box, "background mesh box in px (default 64)");
+  ext->add_option("--filter-boxes", x_fbox, "median filter over the mesh in boxes, odd (default 3)");
+  ext->add_option("--min-area", x_minarea, "smallest source in px (default 5)");
+  ext->add_option("--max-area", x_maxarea, "largest blob in px, 0 = no limit (default 0)");
+  ext->add_option("--deblend-nthresh", x_nthresh, "deblending levels, 1 = no deblending (default 32)");
+  ext->add_option("--deblend-mincont", x_mincont, "deblending contrast (default 0.005)");
+  ext->add_option("--roi-margin", x_margin, "centroid ROI: the source's box grown by this many px (default 2)");
+  ext->add_option("--gain", x_gain, "conversion gain in e-/DN (default: the frame's GAIN)");
+  ext->add_option("--saturation", x_sat, "saturation level in DN (default: the frame's SATURATE)");
+  common(ext);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -372,9 +402,9 @@ int main(int argc, char** argv) {
     const std::string first = argc > 1 ? argv[1] : "";
     if (!first.empty() && first[0] != '-' && first != "render" && first != "microstep" && first != "sweep" &&
         first != "regress" && first != "merge" && first != "compensate" && first != "fieldgrid" &&
-        first != "starmap")
+        first != "starmap" && first != "extract")
       msg = "unknown command '" + first +
-            "' (commands: render, microstep, fieldgrid, starmap, sweep, regress, merge, compensate)";  // e.g. "starsim rendr"
+            "' (commands: render, microstep, fieldgrid, starmap, extract, sweep, regress, merge, compensate)";  // e.g. "starsim rendr"
     std::cerr << "starsim: error: " << msg << " (starsim --help)\n";
     return 2;
   }
@@ -500,6 +530,32 @@ int main(int argc, char** argv) {
       return starsim::cli::run_regress(regress_files, override_args, update, junit, cli);
     }
     if (*merge) return starsim::cli::merge(merge_dirs, merge_out, force, junit, update, cli);
+    if (*ext) {
+      auto& xp = xo.params;
+      if (!xo.centroider_text.empty()) xp.centroider = starsim::experiments::parse_centroider_option(xo.centroider_text);
+      else xp.centroider = starsim::experiments::parse_centroider_option("gauss_fit");
+      if (x_k && x_thr) throw starsim::InputError("extract: give --k-sigma or --threshold-dn, not both");
+      if (x_k) xp.k_sigma = *x_k;
+      if (x_thr) {
+        xp.threshold_mode = starsim::analysis::ThresholdMode::Fixed;
+        xp.threshold_dn = *x_thr;
+      }
+      if (x_fwhm) xp.filter_fwhm_px = *x_fwhm;
+      if (x_box) xp.background.box_px = *x_box;
+      if (x_fbox) xp.background.filter_boxes = *x_fbox;
+      if (x_minarea) xp.min_area_px = *x_minarea;
+      if (x_maxarea) xp.max_area_px = *x_maxarea;
+      if (x_nthresh) xp.deblend.nthresh = *x_nthresh;
+      if (x_mincont) xp.deblend.min_cont = *x_mincont;
+      if (x_margin) xp.roi_margin_px = *x_margin;
+      if (x_gain) xp.gain_e_per_dn = *x_gain, xo.gain_given = true;
+      if (x_sat) xp.saturation_dn = *x_sat, xo.saturation_given = true;
+      xo.force = force;
+      xo.monitor = console.monitor("extract");
+      const std::string summary = starsim::experiments::run_extract(xo);
+      console.finish();
+      out(summary);
+    }
     if (*comp) {
       const std::string text = starsim::experiments::run_compensate(model_path, centroids_path, comp_out);
       if (comp_out.empty()) std::cout << text;  // the table itself: printed even with -q

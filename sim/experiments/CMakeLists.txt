@@ -7,6 +7,6 @@ configure_file(src/default_microstep.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_paper})
 starsim_add_module(experiments
   SOURCES src/microstep_scenario.cpp src/microstep_run.cpp src/study.cpp src/report.cpp
-          src/svg_plot.cpp src/compensate_csv.cpp ${CMAKE_CURRENT_BINARY_DIR}/default_microstep.cpp
+          src/svg_plot.cpp src/compensate_csv.cpp src/extract_run.cpp ${CMAKE_CURRENT_BINARY_DIR}/default_microstep.cpp
   PUBLIC_DEPS starsim::render starsim::analysis starsim::io
   PRIVATE_DEPS TBB::tbb nlohmann_json::nlohmann_json)

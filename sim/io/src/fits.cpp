@@ -93,6 +93,30 @@ void write_string(fitsfile* f, const char* key, const std::string& v, const char
   else fits_write_key_longstr(f, key, v.c_str(), comment, status);
 }
 
+// Closes a CFITSIO file if an exception leaves early (and clears its message stack).
+struct FitsCloser {
+  fitsfile*& f;
+  ~FitsCloser() {
+    int s = 0;
+    if (f) fits_close_file(f, &s);
+    fits_clear_errmsg();
+  }
+};
+
+// Standard keywords as given: integer, real (shortest exact decimal) or string cards.
+void write_keywords(fitsfile* f, const std::vector<FitsKeyword>& keywords, int* status) {
+  for (const auto& k : keywords) {
+    if (k.text.empty() && k.integer) {
+      long long v = static_cast<long long>(k.number);
+      fits_write_key(f, TLONGLONG, k.key.c_str(), &v, k.comment.c_str(), status);
+    } else if (k.text.empty()) {
+      write_number(f, k.key.c_str(), k.number, k.comment.c_str(), status);
+    } else {
+      write_string(f, k.key.c_str(), k.text, k.comment.c_str(), status);
+    }
+  }
+}
+
 // The card "HIERARCH STARSIM key = 'value'"; InputError if it cannot be one card.
 std::string extra_card(const fs::path& p, const std::string& key, const std::string& value) {
   for (unsigned char c : key)
@@ -189,15 +213,22 @@ std::string decode_scenario_cards(const std::vector<std::string>& cards) {
 namespace {
 
 // A standard keyword card; InputError when the key is not a plain FITS keyword or one write_fits sets itself.
-void check_keyword(const fs::path& p, const FitsKeyword& k) {
+// `table`: for a binary table's header (write_fits_table), whose reserved keys differ.
+void check_keyword(const fs::path& p, const FitsKeyword& k, bool table = false) {
   static const std::set<std::string> own{"SIMPLE", "BITPIX", "NAXIS", "NAXIS1", "NAXIS2", "NAXIS3", "EXTEND",
                                          "BZERO", "BSCALE", "EXPTIME", "GAIN", "RDNOISE", "SATURATE", "BUNIT",
                                          "ADCBITS", "SEED", "FRAME", "XORIGIN", "YORIGIN", "DATE", "CREATOR",
                                          "PIXCONV", "END", "HISTORY", "COMMENT"};
+  static const std::set<std::string> own_table{"SIMPLE",  "BITPIX",  "NAXIS",  "NAXIS1",  "NAXIS2",
+                                               "EXTEND",  "XTENSION", "PCOUNT", "GCOUNT",  "TFIELDS",
+                                               "EXTNAME", "CREATOR", "PIXCONV", "END",    "HISTORY", "COMMENT"};
+  const bool reserved = table ? own_table.count(k.key) > 0 || k.key.rfind("TTYPE", 0) == 0 ||
+                                    k.key.rfind("TFORM", 0) == 0 || k.key.rfind("TUNIT", 0) == 0
+                              : own.count(k.key) > 0;
   bool ok = !k.key.empty() && k.key.size() <= 8;
   for (unsigned char c : k.key) ok = ok && ((c >= 'A' && c <= 'Z') || std::isdigit(c) || c == '-' || c == '_');
   if (!ok) fail(p, "keyword '" + k.key + "': FITS keywords are 1-8 characters A-Z, 0-9, '-', '_'");
-  if (own.count(k.key)) fail(p, "keyword '" + k.key + "' is written by starsim itself");
+  if (reserved) fail(p, "keyword '" + k.key + "' is written by starsim itself");
   if (k.text.empty() && !std::isfinite(k.number)) fail(p, "keyword '" + k.key + "': not a finite number");
   if (k.text.empty() && k.integer && (k.number != std::floor(k.number) || std::fabs(k.number) >= 9007199254740992.0))
     fail(p, "keyword '" + k.key + "': not an integer");
@@ -232,14 +263,7 @@ void write_fits_impl(const fs::path& path, const std::vector<const ImageF*>& pla
     int status = 0;
     if (fits_create_memfile(&f, &mem.p, &mem.size, 1 << 20, std::realloc, &status))
       fail(path, "cannot write: " + fits_reason(status));
-    struct Closer {  // closes the file if an exception leaves early
-      fitsfile*& f;
-      ~Closer() {
-        int s = 0;
-        if (f) fits_close_file(f, &s);
-        fits_clear_errmsg();
-      }
-    } closer{f};
+    FitsCloser closer{f};
     long naxes[3] = {image.width(), image.height(), long(planes.size())};
     // FITS stores NAXIS1 (x) fastest, rows from the first: exactly Image's row-major layout.
     // The header first, complete, then the data: CFITSIO then never moves the
@@ -272,16 +296,7 @@ void write_fits_impl(const fs::path& path, const std::vector<const ImageF*>& pla
     write_string(f, "PIXCONV", kPixelConvention, "pixel convention", &status);
     fits_write_comment(f, "Image row y=0 is the first FITS row: FITS pixel (x+1, y+1) = image(x, y).", &status);
     for (const auto& [k, v] : meta.extras) fits_write_record(f, extra_card(path, k, v).c_str(), &status);
-    for (const auto& k : meta.keywords) {
-      if (k.text.empty() && k.integer) {
-        long long v = static_cast<long long>(k.number);
-        fits_write_key(f, TLONGLONG, k.key.c_str(), &v, k.comment.c_str(), &status);
-      } else if (k.text.empty()) {
-        write_number(f, k.key.c_str(), k.number, k.comment.c_str(), &status);
-      } else {
-        write_string(f, k.key.c_str(), k.text, k.comment.c_str(), &status);
-      }
-    }
+    write_keywords(f, meta.keywords, &status);
     const auto cards = encode_scenario_cards(meta.scenario);
     if (!cards.empty()) {
       fits_write_comment(f, "Scenario TOML follows as HISTORY cards: 'SCN ' starts a line, 'SCN+'", &status);
@@ -339,6 +354,81 @@ void write_fits_impl(const fs::path& path, const std::vector<const ImageF*>& pla
 
 }  // namespace
 
+void write_fits_table(const fs::path& path, const Table& table, const std::vector<FitsKeyword>& keywords) {
+  for (const auto& k : keywords) check_keyword(path, k, true);
+  const auto& cols = table.columns();
+  if (cols.empty()) fail(path, "cannot write a table without columns");
+  std::vector<std::string> ttype, tform, tunit;
+  std::vector<std::size_t> width(cols.size(), 1);
+  for (std::size_t c = 0; c < cols.size(); ++c) {
+    if (cols[c].type == ColumnType::Text)
+      for (std::size_t r = 0; r < table.rows(); ++r) width[c] = std::max(width[c], table.text(r, c).size());
+    ttype.push_back(cols[c].name);
+    tform.push_back(cols[c].type == ColumnType::Text      ? std::to_string(width[c]) + "A"
+                    : cols[c].type == ColumnType::Integer ? "K"
+                                                          : "D");
+    tunit.push_back(cols[c].unit);
+  }
+  auto ptrs = [](std::vector<std::string>& v) {
+    std::vector<char*> p;
+    for (auto& s : v) p.push_back(s.data());
+    return p;
+  };
+  auto pt = ptrs(ttype), pf = ptrs(tform), pu = ptrs(tunit);
+  struct Buffer {
+    std::size_t size = 1 << 16;
+    void* p = std::malloc(1 << 16);
+    ~Buffer() { std::free(p); }
+  } mem;
+  if (!mem.p) throw std::bad_alloc();
+  LONGLONG end = 0;
+  {
+    fitsfile* f = nullptr;
+    int status = 0;
+    if (fits_create_memfile(&f, &mem.p, &mem.size, 1 << 16, std::realloc, &status))
+      fail(path, "cannot write: " + fits_reason(status));
+    FitsCloser closer{f};
+    fits_create_img(f, BYTE_IMG, 0, nullptr, &status);
+    write_string(f, "CREATOR", detail::creator(), "program that wrote this file", &status);
+    std::string name = table.name().empty() ? "TABLE" : table.name();
+    fits_create_tbl(f, BINARY_TBL, LONGLONG(table.rows()), int(cols.size()), pt.data(), pf.data(), pu.data(),
+                    name.data(), &status);
+    write_string(f, "CREATOR", detail::creator(), "program that wrote this file", &status);
+    write_string(f, "PIXCONV", kPixelConvention, "pixel convention of positions", &status);
+    write_keywords(f, keywords, &status);
+    const LONGLONG rows = LONGLONG(table.rows());
+    for (std::size_t c = 0; c < cols.size() && rows > 0 && !status; ++c) {
+      const int col = int(c) + 1;
+      if (cols[c].type == ColumnType::Text) {
+        std::vector<std::string> v(table.rows());
+        std::vector<char*> p(table.rows());
+        for (std::size_t r = 0; r < table.rows(); ++r) {
+          v[r] = table.text(r, c);
+          p[r] = v[r].data();
+        }
+        fits_write_col(f, TSTRING, col, 1, 1, rows, p.data(), &status);
+      } else if (cols[c].type == ColumnType::Integer) {
+        std::vector<LONGLONG> v(table.rows());
+        for (std::size_t r = 0; r < table.rows(); ++r) v[r] = table.integer(r, c);
+        fits_write_col(f, TLONGLONG, col, 1, 1, rows, v.data(), &status);
+      } else {
+        std::vector<double> v(table.rows());
+        for (std::size_t r = 0; r < table.rows(); ++r) v[r] = table.real(r, c);
+        // CFITSIO writes NaN bit patterns through unchanged for TDOUBLE.
+        fits_write_col(f, TDOUBLE, col, 1, 1, rows, v.data(), &status);
+      }
+    }
+    LONGLONG head = 0, start = 0;
+    fits_get_hduaddrll(f, &head, &start, &end, &status);  // end: the padded end of the table
+    if (status) fail(path, "cannot write: " + fits_reason(status));
+    fitsfile* done = f;
+    f = nullptr;
+    if (fits_close_file(done, &status)) fail(path, "cannot write: " + fits_reason(status));
+  }
+  if (end <= 0 || std::size_t(end) > mem.size) fail(path, "cannot write: CFITSIO produced no complete file");
+  write_bytes_atomic(path, {static_cast<const unsigned char*>(mem.p), std::size_t(end)});
+}
+
 void write_fits(const fs::path& path, const ImageF& image, const FrameMeta& meta) {
   write_fits_impl(path, {&image}, meta);
 }
@@ -360,14 +450,7 @@ FrameFile read_fits(const fs::path& path) {
   fitsfile* f = nullptr;
   int status = 0;
   if (fits_open_diskfile(&f, path.c_str(), READONLY, &status)) fail(path, "cannot read: " + fits_reason(status));
-  struct Closer {
-    fitsfile* f;
-    ~Closer() {
-      int s = 0;
-      fits_close_file(f, &s);
-      fits_clear_errmsg();
-    }
-  } closer{f};
+  FitsCloser closer{f};
   auto check = [&](const char* what) {
     if (status) fail(path, std::string("cannot read ") + what + ": " + fits_reason(status));
   };

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
@@ -105,7 +106,13 @@ std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
   meta.adc_bits = dp.adc.adc_bits;
   meta.seed = seed;
   meta.scenario = s.base.text;
-  meta.extras["catalogue"] = map.catalogue().source;
+  // The catalogue's file name (its path is in the scenario), short enough for one FITS card.
+  {
+    std::string c = std::filesystem::path(map.catalogue().source).filename().string();
+    if (c.empty()) c = map.catalogue().source;
+    if (c.size() > 40) c = "..." + c.substr(c.size() - 37);
+    meta.extras["catalogue"] = c;
+  }
 
   io::Table truth = truth_table(), attitude = attitude_table();
   const auto t0 = std::chrono::steady_clock::now();

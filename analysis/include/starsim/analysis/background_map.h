@@ -44,11 +44,38 @@ struct BackgroundMap {
   int nx = 0, ny = 0;                     // mesh boxes along x and y
   int box_px = 0;
   std::vector<double> mesh_level, mesh_rms;  // nx * ny, row-major, after the filter
-  ImageF level, rms;                      // per pixel, same window as the frame
+  ImageF level, rms;                      // per pixel, same window as the frame (empty from estimate_background_mesh)
   double global_level = 0, global_rms = 0;   // medians of the mesh (SEP's globalback, globalrms)
+  std::size_t nonfinite_px = 0;           // pixels of the frame that are NaN or infinite
+  // The splines: node positions (frame-relative px) and, per mesh column,
+  // the second derivatives along y of the level and rms.
+  Window frame;
+  std::vector<double> node_x, node_y;
+  std::vector<std::vector<double>> col_m_level, col_m_rms;
 };
 
 // std::invalid_argument for an empty image or an image without one good box.
 BackgroundMap estimate_background_map(const ImageF& img, const BackgroundMapParams& p = {});
+// The same without the per-pixel images (level, rms stay empty): the mesh and
+// its splines, which background_row() evaluates where they are needed.
+BackgroundMap estimate_background_mesh(const ImageF& img, const BackgroundMapParams& p = {});
+
+// One row of the map's splines (the row splines through the mesh columns'
+// values at y), for evaluating many pixels of that row.
+class BackgroundRow {
+ public:
+  BackgroundRow(const BackgroundMap& m, int y);  // y frame-relative
+  // Columns x0 .. x0 + n - 1 (frame-relative); either output may be null.
+  void eval(int x0, int n, float* level, float* rms) const;
+
+ private:
+  const BackgroundMap* m_;
+  std::vector<double> node_[2], m2_[2];
+};
+
+// Level and rms of the map's row y (frame-relative, 0 <= y < frame height) at
+// columns x0 .. x0 + n - 1 (frame-relative), as estimate_background_map's
+// images hold them (the same numbers). Either output may be null.
+void background_row(const BackgroundMap& m, int y, int x0, int n, float* level, float* rms);
 
 }  // namespace starsim::analysis

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "starsim/io/frame.h"
+#include "starsim/io/table.h"
 
 namespace starsim::io {
 
@@ -41,6 +42,15 @@ void write_fits_planes(const std::filesystem::path& path, const std::vector<Imag
 // plane is accepted. meta from the keywords above (EXPOSURE is accepted for
 // EXPTIME); attributes holds every keyword's value as text.
 FrameFile read_fits(const std::filesystem::path& path);
+
+// A result table as a FITS binary table (an empty primary HDU, then one
+// BINTABLE extension named table.name()): text columns as nA (n = the longest
+// value, at least 1), integers as K (64 bit), reals as D (NaN stays NaN);
+// TUNITn from each column's unit. `keywords` go into the extension's header
+// (e.g. the frame the sources came from), after CREATOR and PIXCONV. No date
+// is written, so the bytes depend on the table only. Atomic write.
+void write_fits_table(const std::filesystem::path& path, const Table& table,
+                      const std::vector<FitsKeyword>& keywords = {});
 
 // Scenario text <-> HISTORY card texts (exposed for tests).
 std::vector<std::string> encode_scenario_cards(const std::string& scenario);

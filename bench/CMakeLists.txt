@@ -23,3 +23,7 @@ target_link_libraries(bench_extract PRIVATE starsim::analysis starsim::io CLI11:
 target_compile_definitions(bench_extract PRIVATE STARSIM_CLI="$<TARGET_FILE:starsim_cli>"
                            STARSIM_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/reference/extract_sep.py")
 add_dependencies(bench_extract starsim_cli)
+add_executable(bench_attitude bench_attitude.cpp)
+target_link_libraries(bench_attitude PRIVATE starsim::analysis starsim::sky CLI11::CLI11 TBB::tbb)
+target_compile_definitions(bench_attitude PRIVATE STARSIM_CLI="$<TARGET_FILE:starsim_cli>")
+add_dependencies(bench_attitude starsim_cli)

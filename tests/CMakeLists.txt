@@ -124,6 +124,14 @@ foreach(_t outputs reproducible model)
   set_tests_properties("cli: extract: ${_t}" PROPERTIES TIMEOUT 300)
 endforeach()
 
+# `starsim attitude`: the Monte Carlo of attitude errors before and after compensation.
+foreach(_t seed_sensor noise_only reproducible)
+  add_test(NAME "cli: attitude: ${_t}"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/attitude_checks.py $<TARGET_FILE:starsim_cli>
+                   ${CMAKE_CURRENT_BINARY_DIR}/cli-work/attitude-${_t} ${_t})
+  set_tests_properties("cli: attitude: ${_t}" PROPERTIES TIMEOUT 600)
+endforeach()
+
 # The analysis library against SEP (python3-sep), issue 12's oracle.
 add_executable(background_map_tool analysis/background_map_tool.cpp)
 target_link_libraries(background_map_tool PRIVATE starsim::analysis starsim::io)

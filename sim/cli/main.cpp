@@ -28,6 +28,7 @@
 
 #include "commands.h"
 #include "starsim/core/error.h"
+#include "starsim/attitude/attitude_mc.h"
 #include "starsim/experiments/compensate.h"
 #include "starsim/experiments/extract_run.h"
 #include "starsim/experiments/microstep_report.h"
@@ -295,6 +296,23 @@ int main(int argc, char** argv) {
   set_option(smap);
   common(smap);
 
+  // attitude
+  auto* att = app.add_subcommand("attitude", "attitude error before and after each compensation model: a Monte Carlo "
+                                             "of star maps, extraction, identification, attitude");
+  std::string att_scenario, att_out;
+  std::optional<int> att_n;
+  std::optional<std::string> att_seed;
+  att->add_option("scenario", att_scenario,
+                  "scenario TOML with [sky], [montecarlo] and the micro-step calibration sections (default: the "
+                  "embedded seed sensor, scenarios/attitude/seed_sensor_bsc.toml)");
+  att->add_option("--out", att_out, "output folder (replaced as a whole by the new run)");
+  att->add_option("--attitudes", att_n, "random attitudes (overrides montecarlo.attitudes)")->check(CLI::Range(1, 1000000));
+  att->add_option("--seed", att_seed, "random seed 0..2^63-1 (overrides scene.seed)");
+  att->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
+  att->add_flag("--print-default", print_default, "print the embedded Monte Carlo scenario and exit");
+  set_option(att);
+  common(att);
+
   // sweep
   auto* sweep = app.add_subcommand("sweep", "sweep error sources: one micro-step experiment per point, collected");
   std::string sweep_file, sweep_out;
@@ -402,9 +420,9 @@ int main(int argc, char** argv) {
     const std::string first = argc > 1 ? argv[1] : "";
     if (!first.empty() && first[0] != '-' && first != "render" && first != "microstep" && first != "sweep" &&
         first != "regress" && first != "merge" && first != "compensate" && first != "fieldgrid" &&
-        first != "starmap" && first != "extract")
+        first != "starmap" && first != "extract" && first != "attitude")
       msg = "unknown command '" + first +
-            "' (commands: render, microstep, fieldgrid, starmap, extract, sweep, regress, merge, compensate)";  // e.g. "starsim rendr"
+            "' (commands: render, microstep, fieldgrid, starmap, extract, attitude, sweep, regress, merge, compensate)";  // e.g. "starsim rendr"
     std::cerr << "starsim: error: " << msg << " (starsim --help)\n";
     return 2;
   }
@@ -505,6 +523,24 @@ int main(int argc, char** argv) {
       const auto scn = smap_scenario.empty() ? starsim::starmap::default_starmap_scenario(overrides)
                                              : starsim::starmap::load_starmap_scenario(smap_scenario, overrides);
       const std::string summary = starsim::starmap::run_starmap(scn, opt);
+      console.finish();
+      out(summary);
+    }
+    if (*att) {
+      if (print_default) {
+        std::cout << starsim::attitude::default_attitude_mc_scenario_text();
+        return 0;
+      }
+      if (att_out.empty()) throw starsim::InputError("attitude: --out FOLDER is required");
+      starsim::attitude::AttitudeMcOptions opt;
+      opt.out_dir = att_out;
+      opt.attitudes = att_n;
+      if (att_seed) opt.seed = parse_seed(*att_seed);
+      opt.force = force;
+      opt.monitor = console.monitor("attitude");
+      const auto scn = att_scenario.empty() ? starsim::attitude::default_attitude_mc_scenario(overrides)
+                                            : starsim::attitude::load_attitude_mc_scenario(att_scenario, overrides);
+      const std::string summary = starsim::attitude::run_attitude_mc(scn, opt);
       console.finish();
       out(summary);
     }

@@ -61,6 +61,9 @@ BASES = {
         "attitude": {"ra_deg": "84.05", "dec_deg": "-1.2", "roll_deg": "0.0"},
     },
 }
+# A small attitude Monte Carlo: the micro-step base, a [sky], 2 attitudes.
+BASES["attitude"] = {**BASES["microstep"], "sky": {"catalogue": '"bsc"', "mag_limit": "6.0"},
+                     "montecarlo": {"attitudes": "2", "models": '["polynomial"]'}}
 
 
 def render_toml(doc):
@@ -172,7 +175,8 @@ def build_case(case, work):
             f.write(text)
         if "s.toml" not in case.get("args", []):
             args.append("s.toml")
-    args += case.get("args", ["--out", "out"] if command in ("render", "microstep", "sweep", "fieldgrid", "starmap") else [])
+    args += case.get("args", ["--out", "out"] if command in ("render", "microstep", "sweep", "fieldgrid", "starmap",
+                                                             "attitude") else [])
     return args
 
 

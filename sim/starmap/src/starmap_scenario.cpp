@@ -119,15 +119,23 @@ StarmapScenario parse_starmap_scenario(const std::string& text, const std::strin
   const scene::Document doc = scene::make_document(text, file_name, overrides);
   const scene::ParamTable root(doc.root, file_name, doc.origins);
   root.set_driver("starsim starmap", scene::all_sections());
+  scene::Scenario base = scene::parse_scenario_tables(root, doc.text, file_name, base_dir);
+  base.frames = int(root.sub("scene").get_int_in("frames", base.frames, 1, 1000000));
+  scene::load_output_settings(root.sub("output"), base.output);
+  StarmapScenario s = parse_starmap_sections(root, base_dir, std::move(base));
+  root.check_unused();
+  return s;
+}
+
+StarmapScenario parse_starmap_sections(const scene::ParamTable& root, const std::string& base_dir,
+                                       scene::Scenario base, bool random_attitudes) {
   StarmapScenario s;
-  s.base = scene::parse_scenario_tables(root, doc.text, file_name, base_dir);
-  s.base.frames = int(root.sub("scene").get_int_in("frames", s.base.frames, 1, 1000000));
-  scene::load_output_settings(root.sub("output"), s.base.output);
+  s.base = std::move(base);
   load_sky(root.sub("sky"), base_dir, s.base, s.sky);
-  load_attitude(root.sub("attitude"), s.attitude);
+  if (random_attitudes) s.attitude.random = true;
+  else load_attitude(root.sub("attitude"), s.attitude);
   load_motion(root.sub("motion"), s.base, s.motion);
   load_output(root.sub("starmap"), s.output);
-  root.check_unused();
   return s;
 }
 

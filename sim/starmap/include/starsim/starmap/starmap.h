@@ -30,6 +30,10 @@
 #include "starsim/starmap/quicklook.h"
 #include "starsim/starmap/wcs.h"
 
+namespace starsim::scene {
+class ParamTable;
+}
+
 namespace starsim::starmap {
 
 struct SkySpec {
@@ -73,6 +77,13 @@ StarmapScenario parse_starmap_scenario(const std::string& text, const std::strin
                                        const std::string& base_dir = ".",
                                        const std::vector<scene::Override>& overrides = {});
 StarmapScenario load_starmap_scenario(const std::string& path, const std::vector<scene::Override>& overrides = {});
+// The star-map sections ([sky], [attitude], [motion], [starmap]) of `root` on
+// a base scenario already read from it, for drivers built on star maps
+// (attitude/attitude_mc.h); the caller checks for unused keys.
+// random_attitudes: [attitude] is not read and every frame is random.
+StarmapScenario parse_starmap_sections(const scene::ParamTable& root, const std::string& base_dir,
+                                       scene::Scenario base, bool random_attitudes = false);
+
 // The embedded default (scenarios/starmap/orion.toml).
 StarmapScenario default_starmap_scenario(const std::vector<scene::Override>& overrides = {});
 const std::string& default_starmap_scenario_text();

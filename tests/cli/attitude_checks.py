@@ -1,0 +1,101 @@
+"""`starsim attitude`: the attitude Monte Carlo on the embedded seed sensor.
+
+usage: attitude_checks.py STARSIM WORK [CASE ...]
+  seed_sensor  : 80 random BSC attitudes of the seed's sensor (sigma 0.4 px,
+                 fill factor 0.75 in x): at least 97% identified, no false
+                 identification; the uncorrected attitude is off about y by
+                 the fill factor's 0.125 px offset (3.99 arcsec) and every
+                 position-domain model removes it; the models cut the noise
+                 about y (the axis the x S-curve moves) by more than 25%;
+                 every output is there.
+  noise_only   : 150 attitudes with a wide PSF (sigma 1.2 px) and a full fill
+                 factor, where centroid errors are mostly photon and read noise:
+                 the attitude noise is 0.85 to 1.25 x Shuster's covariance
+                 (the thresholded centre of gravity's reported sigma leaves
+                 out pixels crossing the threshold and the PRNU: 1.01-1.17
+                 here) and 0.8 to 1.25 x the weighted Liebe prediction.
+  reproducible : the folder is byte-identical with --threads 1 and 2.
+"""
+import csv
+import os
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from cli_common import check, run_named, tree_diff  # noqa: E402
+
+STARSIM, WORK = sys.argv[1], sys.argv[2]
+
+
+def run(out, n, *extra):
+    p = subprocess.run([STARSIM, "attitude", "--out", out, "--attitudes", str(n), "-q", *extra],
+                       capture_output=True, text=True)
+    check(p.returncode == 0, f"attitude: {p.stderr.strip()}")
+    return p.returncode == 0
+
+
+def summary(out):
+    with open(os.path.join(out, "summary.csv")) as f:
+        return {(r["model"], r["axis"]): r for r in csv.DictReader(f)}
+
+
+def frames(out):
+    with open(os.path.join(out, "attitudes.csv")) as f:
+        return list(csv.DictReader(f))
+
+
+def test_seed_sensor():
+    out = os.path.join(WORK, "seed")
+    if not run(out, 80):
+        return
+    fr = frames(out)
+    identified = sum(int(r["identified"]) for r in fr)
+    false_ids = sum(int(r["false_ids"]) for r in fr)
+    print(f"seed_sensor: {identified}/{len(fr)} identified, {false_ids} false identifications")
+    check(identified >= 0.97 * len(fr), f"only {identified} of {len(fr)} identified")
+    check(false_ids == 0, f"{false_ids} false identifications")
+    s = summary(out)
+    offset = 0.125 * 206264.806 / (1024.0 / 0.15838444032453627)  # 0.125 px at f = 1024 / tan 9 deg
+    by = float(s[("none", "y")]["bias_arcsec"])
+    print(f"seed_sensor: bias about y {by:.3f} arcsec (0.125 px = {offset:.3f}); noise about y: none "
+          f"{float(s[('none', 'y')]['noise_arcsec']):.3f}, " +
+          ", ".join(f"{m} {float(s[(m, 'y')]['noise_arcsec']):.3f}" for m in
+                    ("polynomial", "sine", "fourier", "position", "fourier2d")))
+    check(abs(by / offset - 1) < 0.1, f"uncorrected bias about y {by} arcsec, expected about {offset:.2f}")
+    for m in ("position", "fourier2d"):
+        check(abs(float(s[(m, "y")]["bias_arcsec"])) < 0.3, f"{m} leaves a bias about y")
+    n0 = float(s[("none", "y")]["noise_arcsec"])
+    for m in ("polynomial", "sine", "fourier", "position", "fourier2d"):
+        check(float(s[(m, "y")]["noise_arcsec"]) < 0.75 * n0, f"{m} does not cut the noise about y by 25%")
+    for name in ("summary.csv", "by_stars.csv", "by_mag_limit.csv", "report.md", "scenario.toml",
+                 "plots/error_distribution.png", "plots/error_vs_stars.svg", "plots/error_vs_mag_limit.png",
+                 "models/correction_polynomial.json", "models/correction_fourier2d.json"):
+        check(os.path.isfile(os.path.join(out, name)), f"missing {name}")
+
+
+def test_noise_only():
+    out = os.path.join(WORK, "noise")
+    if not run(out, 150, "--set", "psf.sigma_px=1.2", "--set", "detector.fill_x=1.0",
+               "--set", 'montecarlo.models=["position"]'):
+        return
+    s = summary(out)
+    for a in ("x", "y", "z"):
+        r = s[("none", a)]
+        cov, w = float(r["noise_over_covariance"]), float(r["noise_over_weighted"])
+        print(f"noise_only: axis {a}: noise {float(r['noise_arcsec']):.3f} arcsec, / covariance {cov:.3f}, "
+              f"/ weighted Liebe {w:.3f}, / Liebe {float(r['noise_over_liebe']):.3f}")
+        check(0.85 < cov < 1.25, f"axis {a}: noise / covariance = {cov:.3f}")
+        check(0.8 < w < 1.25, f"axis {a}: noise / weighted prediction = {w:.3f}")
+
+
+def test_reproducible():
+    a, b = os.path.join(WORK, "r1"), os.path.join(WORK, "r2")
+    if run(a, 12, "--threads", "1") and run(b, 12, "--threads", "2"):
+        d = tree_diff(a, b)
+        check(not d, f"attitude folders differ: {d}")
+
+
+TESTS = {"seed_sensor": test_seed_sensor, "noise_only": test_noise_only, "reproducible": test_reproducible}
+
+if __name__ == "__main__":
+    sys.exit(run_named(TESTS, WORK, sys.argv[3:]))

@@ -101,7 +101,7 @@ void StarCatalogIndex::pair_range(double c_lo, double c_hi, std::size_t& lo, std
   if (np == 0 || c_hi < c_lo) return;
   std::size_t start = 0, end = np;
   if (np >= 2 && m_ > 0) {
-    const double jb = std::floor((c_lo - q_) / m_), jt = std::ceil((c_hi - q_) / m_);
+    const double jb = std::floor((c_lo - q_) / m_) - 1, jt = std::ceil((c_hi - q_) / m_);
     // Every pair with cos >= c_lo lies at or after kvec_[jb] (those before are <= z(jb) < c_lo), and
     // every pair with cos <= c_hi before kvec_[jt] (z(jt) >= c_hi).
     start = jb < 0 ? 0 : jb >= double(np) ? np : kvec_[std::size_t(jb)];

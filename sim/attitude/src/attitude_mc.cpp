@@ -174,8 +174,7 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
       (a == analysis::Axis::X ? set.x : set.y) = pm;
     }
     if (!set.x && !set.y) {
-      notes.push_back(m + ": not fitted by the calibration (" + std::string(fit.models(analysis::Axis::X) ? "" : "no x runs") +
-                      "): left out");
+      notes.push_back(m + ": not fitted by the calibration (no run along x or y fits it): left out");
       continue;
     }
     names.push_back(m);

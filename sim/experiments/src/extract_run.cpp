@@ -106,12 +106,11 @@ io::Table source_table(const std::vector<Source>& src, const std::vector<analysi
   return t;
 }
 
+// The frame's name without its extension (both of a tile-compressed .fits.fz).
 std::string stem_of(const fs::path& p) {
-  std::string s = p.filename().string();
   const std::string ext = p.extension().string();
-  if (ext == ".fz" || ext == ".FZ") s = p.stem().string(), s = fs::path(s).stem().string();
-  else s = p.stem().string();
-  return s;
+  const fs::path stem = p.stem();
+  return (ext == ".fz" || ext == ".FZ") ? stem.stem().string() : stem.string();
 }
 
 }  // namespace

@@ -4,6 +4,9 @@
 // multi-threshold deblending (deblend.h), then one centroider per source on a
 // background-subtracted cutout in which the pixels of every other source
 // are masked. Depends on the image only: it runs unchanged on camera frames.
+// One pass over the rows filters, thresholds and keeps only the runs of
+// detected pixels (with their level and rms), so no full-frame image is made
+// besides the input (a copy when it holds NaN or infinite pixels).
 //
 // ExtractParams:
 //   name            unit   default     meaning
@@ -100,7 +103,8 @@ struct Source {
 };
 
 struct Extraction {
-  BackgroundMap background;
+  BackgroundMap background;  // the mesh and its splines (its level and rms images are left empty:
+                             // BackgroundRow evaluates them where needed)
   std::vector<Source> sources;
   int blobs = 0;             // blobs detected (after the area limits)
   int deblended_blobs = 0;   // blobs split into more than one source

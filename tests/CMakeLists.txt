@@ -125,7 +125,7 @@ foreach(_t outputs reproducible model)
 endforeach()
 
 # `starsim attitude`: the Monte Carlo of attitude errors before and after compensation.
-foreach(_t seed_sensor noise_only reproducible)
+foreach(_t seed_sensor no_lens noise_only reproducible)
   add_test(NAME "cli: attitude: ${_t}"
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/attitude_checks.py $<TARGET_FILE:starsim_cli>
                    ${CMAKE_CURRENT_BINARY_DIR}/cli-work/attitude-${_t} ${_t})

@@ -215,14 +215,6 @@ std::vector<double> spline_second(const std::vector<double>& t, const std::vecto
   return m;
 }
 
-double spline_at(const std::vector<double>& t, const std::vector<double>& y, const std::vector<double>& m, double x) {
-  const std::size_t n = t.size();
-  if (n == 1) return y[0];
-  std::size_t k = std::size_t(std::upper_bound(t.begin(), t.end(), x) - t.begin());
-  k = std::clamp<std::size_t>(k, 1, n - 1) - 1;  // interval [t[k], t[k+1]], the end ones beyond the nodes
-  const double h = t[k + 1] - t[k], a = (t[k + 1] - x) / h, b = 1 - a;
-  return a * y[k] + b * y[k + 1] + ((a * a * a - a) * m[k] + (b * b * b - b) * m[k + 1]) * h * h / 6;
-}
 
 }  // namespace
 
@@ -242,22 +234,33 @@ BackgroundMap estimate_background_mesh(const ImageF& img, const BackgroundMapPar
     const int x0 = bx * B, y0 = by * B, w = std::min(B, W - x0), h = std::min(B, H - y0);
     BoxSample b;
     b.v.resize(std::size_t(w) * std::size_t(h));
-    std::size_t n = 0;
-    bool integers = true;
+    for (int y = y0; y < y0 + h; ++y)
+      std::copy(img.row(y) + x0, img.row(y) + x0 + w, b.v.begin() + std::ptrdiff_t(y - y0) * w);
+    // Branch-free statistics of the box (vectorised): all finite, range, all integers.
+    bool finite = true, integers = true;
     float lo = b.lo, hi = b.hi;
-    for (int y = y0; y < y0 + h; ++y) {
-      const float* f = img.row(y) + x0;
-      for (int x = 0; x < w; ++x) {
-        const float q = f[x];
+    for (const float q : b.v) {
+      finite &= (q - q) == 0.0f;  // NaN and infinities give NaN
+      lo = std::min(lo, q);
+      hi = std::max(hi, q);
+      const float a = std::fabs(q);
+      integers &= a >= 8388608.0f || (a + 8388608.0f) - 8388608.0f == a;  // 2^23: round to nearest integer
+    }
+    if (!finite) {  // the rare box with dead or masked pixels
+      std::size_t n = 0;
+      integers = true;
+      lo = std::numeric_limits<float>::infinity();
+      hi = -lo;
+      for (const float q : b.v) {
         if (!std::isfinite(q)) continue;
         b.v[n++] = q;
         lo = std::min(lo, q);
         hi = std::max(hi, q);
         integers = integers && is_integer(q);
       }
+      nonfinite[std::size_t(k)] = b.v.size() - n;
+      b.v.resize(n);
     }
-    nonfinite[std::size_t(k)] = b.v.size() - n;
-    b.v.resize(n);
     b.lo = lo;
     b.hi = hi;
     b.integers = integers;
@@ -333,15 +336,33 @@ BackgroundMap estimate_background_mesh(const ImageF& img, const BackgroundMapPar
 
 BackgroundRow::BackgroundRow(const BackgroundMap& m, int y) : m_(&m) {
   const int nx = m.nx, ny = m.ny;
-  std::vector<double> col(static_cast<std::size_t>(ny));
+  // The natural spline along y of every mesh column, at y (the end intervals'
+  // cubics continue beyond the outer nodes): the interval and its weights
+  // depend on y only.
+  const auto& t = m.node_y;
+  std::size_t k = 0;
+  double a = 1, b = 0, c = 0;
+  if (ny > 1) {
+    k = std::size_t(std::upper_bound(t.begin(), t.end(), double(y)) - t.begin());
+    k = std::clamp<std::size_t>(k, 1, std::size_t(ny) - 1) - 1;
+    const double h = t[k + 1] - t[k];
+    a = (t[k + 1] - y) / h;
+    b = 1 - a;
+    c = h * h / 6;
+  }
   for (int map = 0; map < 2; ++map) {
     const std::vector<double>& mesh = map == 0 ? m.mesh_level : m.mesh_rms;
     const auto& cm = map == 0 ? m.col_m_level : m.col_m_rms;
     auto& node = node_[map];
     node.resize(static_cast<std::size_t>(nx));
     for (int i = 0; i < nx; ++i) {
-      for (int j = 0; j < ny; ++j) col[std::size_t(j)] = mesh[std::size_t(j * nx + i)];
-      node[std::size_t(i)] = spline_at(m.node_y, col, cm[std::size_t(i)], y);
+      if (ny == 1) {
+        node[std::size_t(i)] = mesh[std::size_t(i)];
+        continue;
+      }
+      const double y0 = mesh[k * std::size_t(nx) + std::size_t(i)], y1 = mesh[(k + 1) * std::size_t(nx) + std::size_t(i)];
+      const auto& mm = cm[std::size_t(i)];
+      node[std::size_t(i)] = a * y0 + b * y1 + ((a * a * a - a) * mm[k] + (b * b * b - b) * mm[k + 1]) * c;
     }
     m2_[map] = spline_second(m.node_x, node);
   }

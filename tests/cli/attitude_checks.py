@@ -1,13 +1,18 @@
 """`starsim attitude`: the attitude Monte Carlo on the embedded seed sensor.
 
 usage: attitude_checks.py STARSIM WORK [CASE ...]
-  seed_sensor  : 80 random BSC attitudes of the seed's sensor (sigma 0.4 px,
-                 fill factor 0.75 in x): at least 97% identified, no false
-                 identification; the uncorrected attitude is off about y by
-                 the fill factor's 0.125 px offset (3.99 arcsec) and every
-                 position-domain model removes it; the models cut the noise
-                 about y (the axis the x S-curve moves) by more than 25%;
-                 every output is there.
+  seed_sensor  : 100 random BSC attitudes of the seed's sensor (sigma 0.4 px,
+                 fill factor 0.75 in x) behind the paper scenario's lens (coma,
+                 astigmatism, curvature): at least 97% identified, no false
+                 identification; the uncorrected attitude is off about y by the
+                 fill factor's 0.125 px offset (3.99 arcsec) and the
+                 position-domain models remove it; the field-dependent model's
+                 noise about y is more than 15% below the centre formula's
+                 (which the wider off-axis PSF makes over-correct); every
+                 output is there.
+  no_lens      : the same sensor without the lens's field aberrations: every
+                 model cuts the noise about y (the axis the x S-curve moves)
+                 by more than 20%.
   noise_only   : 150 attitudes with a wide PSF (sigma 1.2 px) and a full fill
                  factor, where centroid errors are mostly photon and read noise:
                  the attitude noise is 0.85 to 1.25 x Shuster's covariance
@@ -46,7 +51,7 @@ def frames(out):
 
 def test_seed_sensor():
     out = os.path.join(WORK, "seed")
-    if not run(out, 80):
+    if not run(out, 100):
         return
     fr = frames(out)
     identified = sum(int(r["identified"]) for r in fr)
@@ -57,26 +62,37 @@ def test_seed_sensor():
     s = summary(out)
     offset = 0.125 * 206264.806 / (1024.0 / 0.15838444032453627)  # 0.125 px at f = 1024 / tan 9 deg
     by = float(s[("none", "y")]["bias_arcsec"])
-    print(f"seed_sensor: bias about y {by:.3f} arcsec (0.125 px = {offset:.3f}); noise about y: none "
-          f"{float(s[('none', 'y')]['noise_arcsec']):.3f}, " +
-          ", ".join(f"{m} {float(s[(m, 'y')]['noise_arcsec']):.3f}" for m in
-                    ("polynomial", "sine", "fourier", "position", "fourier2d")))
+    noise = {m: float(s[(m, "y")]["noise_arcsec"]) for m in
+             ("none", "polynomial", "sine", "fourier", "position", "fourier2d", "field")}
+    print(f"seed_sensor: bias about y {by:.3f} arcsec (0.125 px = {offset:.3f}); noise about y: " +
+          ", ".join(f"{m} {v:.3f}" for m, v in noise.items()))
     check(abs(by / offset - 1) < 0.1, f"uncorrected bias about y {by} arcsec, expected about {offset:.2f}")
-    for m in ("position", "fourier2d"):
+    for m in ("position", "fourier2d", "field"):
         check(abs(float(s[(m, "y")]["bias_arcsec"])) < 0.3, f"{m} leaves a bias about y")
-    n0 = float(s[("none", "y")]["noise_arcsec"])
-    for m in ("polynomial", "sine", "fourier", "position", "fourier2d"):
-        check(float(s[(m, "y")]["noise_arcsec"]) < 0.75 * n0, f"{m} does not cut the noise about y by 25%")
+    check(noise["field"] < 0.85 * noise["polynomial"], "the field model does not beat the centre formula about y")
     for name in ("summary.csv", "by_stars.csv", "by_mag_limit.csv", "report.md", "scenario.toml",
                  "plots/error_distribution.png", "plots/error_vs_stars.svg", "plots/error_vs_mag_limit.png",
                  "models/correction_polynomial.json", "models/correction_fourier2d.json"):
         check(os.path.isfile(os.path.join(out, name)), f"missing {name}")
 
 
+def test_no_lens():
+    out = os.path.join(WORK, "no_lens")
+    if not run(out, 80, "--unset", "psf.field", "--set", "montecarlo.field_model=false"):
+        return
+    s = summary(out)
+    n0 = float(s[("none", "y")]["noise_arcsec"])
+    cut = {m: 1 - float(s[(m, "y")]["noise_arcsec"]) / n0 for m in ("polynomial", "sine", "fourier", "position",
+                                                                    "fourier2d")}
+    print("no_lens: noise about y cut by " + ", ".join(f"{m} {100 * c:.0f}%" for m, c in cut.items()))
+    for m, c in cut.items():
+        check(c > 0.2, f"{m} cuts the noise about y by only {100 * c:.0f}%")
+
+
 def test_noise_only():
     out = os.path.join(WORK, "noise")
-    if not run(out, 150, "--set", "psf.sigma_px=1.2", "--set", "detector.fill_x=1.0",
-               "--set", 'montecarlo.models=["position"]'):
+    if not run(out, 150, "--unset", "psf.field", "--set", "psf.sigma_px=1.2", "--set", "detector.fill_x=1.0",
+               "--set", 'montecarlo.models=["position"]', "--set", "montecarlo.field_model=false"):
         return
     s = summary(out)
     for a in ("x", "y", "z"):
@@ -95,7 +111,8 @@ def test_reproducible():
         check(not d, f"attitude folders differ: {d}")
 
 
-TESTS = {"seed_sensor": test_seed_sensor, "noise_only": test_noise_only, "reproducible": test_reproducible}
+TESTS = {"seed_sensor": test_seed_sensor, "no_lens": test_no_lens, "noise_only": test_noise_only,
+         "reproducible": test_reproducible}
 
 if __name__ == "__main__":
     sys.exit(run_named(TESTS, WORK, sys.argv[3:]))

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "starsim/analysis/attitude_solve.h"
+#include "starsim/analysis/compensation_field.h"
 #include "starsim/analysis/compensation_integrated.h"
 #include "starsim/analysis/compensation_json.h"
 #include "starsim/analysis/compensation_series.h"
@@ -180,7 +181,41 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
     names.push_back(m);
     sets.push_back(set);
   }
+  // The field-dependent position model: one joint fit per axis over every
+  // run along it (calibration or evaluation), each at its start field point.
+  std::shared_ptr<const analysis::FieldModel> field_x, field_y;
+  if (s.mc.field_model) {
+    const optics::Camera cam0 = s.map.base.camera_model();
+    for (const analysis::Axis a : {analysis::Axis::X, analysis::Axis::Y}) {
+      std::vector<analysis::FieldRun> runs;
+      for (const auto& r : fit.runs) {
+        const analysis::AxisSeries* series = r.axis(a);
+        const double d = r.measured.spec.direction_deg;
+        if (!series || std::fabs(d - (a == analysis::Axis::X ? 0.0 : 90.0)) > 1e-9) continue;
+        const auto pt = experiments::run_start_deg(r.measured.spec);
+        runs.push_back({series, pt[0], pt[1]});
+      }
+      analysis::FieldFitParams fp;
+      fp.method = "position";
+      fp.series.method = "fourier";
+      fp.series.order = cal.compensation.order;
+      fp.series.harmonics = cal.compensation.harmonics;
+      fp.field_degree = s.mc.field_degree;
+      const double fov_x = std::atan(0.5 * cam0.frame().width_px / cam0.focal_length_px()) / kDeg;  // half-width, deg
+      fp.scale_x_deg = fov_x;
+      fp.scale_y_deg = fov_x;
+      try {
+        (a == analysis::Axis::X ? field_x : field_y) = analysis::fit_field_model(runs, fp);
+      } catch (const ParamError& e) {
+        throw InputError(s.calibration.base.file + ": fitting the field-dependent model along " +
+                         std::string(a == analysis::Axis::X ? "x" : "y") + ": key '" + e.key() + "': " + e.reason());
+      }
+    }
+    names.push_back("field");
+    sets.emplace_back();  // evaluated per star
+  }
   const std::size_t M = names.size(), L = s.mc.mag_limits.size();
+  const std::size_t field_index = s.mc.field_model ? M - 1 : M;
 
   const starmap::Starmap map(s.map);
   io::OutputDir out(opt.out_dir, {opt.force, "attitude"});
@@ -284,7 +319,20 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
     std::vector<analysis::Point2> pts(src.size());
     for (std::size_t m = 0; m < src.size(); ++m) pts[m] = {src[m].x, src[m].y};
     for (std::size_t mi = 0; mi < M; ++mi) {
-      const std::vector<analysis::Point2> corr = mi == 0 ? pts : analysis::compensate(sets[mi], pts);
+      std::vector<analysis::Point2> corr;
+      if (mi == 0) {
+        corr = pts;
+      } else if (mi == field_index) {
+        // The field model at each star's field angles.
+        for (const auto& q : pts) {
+          const optics::FieldAngles fa = cam.field_angles(q.x, q.y);
+          const analysis::CorrectionSet here{field_x->at(fa.x_deg, fa.y_deg), field_y->at(fa.x_deg, fa.y_deg)};
+          const analysis::Point2 one[1] = {q};
+          corr.push_back(analysis::compensate(here, one)[0]);
+        }
+      } else {
+        corr = analysis::compensate(sets[mi], pts);
+      }
       for (std::size_t li = 0; li < L; ++li) {
         std::vector<Eigen::Vector3d> b, ref;
         std::vector<double> sg;
@@ -532,8 +580,9 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
   io::write_text_atomic(out.path("by_mag_limit.csv"), by_limit.to_csv());
   io::write_text_atomic(out.path("scenario.toml"), s.text);
   for (std::size_t mi = 1; mi < M; ++mi)
-    analysis::save_json_file(out.path("models/correction_" + names[mi] + ".json").string(),
-                             analysis::to_json(sets[mi]));
+    if (mi != field_index)
+      analysis::save_json_file(out.path("models/correction_" + names[mi] + ".json").string(),
+                               analysis::to_json(sets[mi]));
   auto plot = [&](const std::string& file, experiments::PlotSpec spec) {
     const std::string svg = experiments::render_svg(spec);
     io::write_text_atomic(out.path("plots/" + file + ".svg"), svg);

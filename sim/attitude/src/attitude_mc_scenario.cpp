@@ -1,6 +1,8 @@
 // Reading an attitude Monte Carlo scenario (attitude_mc.h): the micro-step
 // sections, the star-map sections, then [montecarlo].
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <filesystem>
 
 #include "starsim/attitude/attitude_mc.h"
@@ -59,6 +61,25 @@ AttitudeMcScenario parse_attitude_mc_scenario(const std::string& text, const std
   p.k_sigma = m.get_double_in("k_sigma", p.k_sigma, 1.0, 100.0);
   p.min_area_px = int(m.get_int_in("min_area_px", p.min_area_px, 1, 1000));
   p.tolerance_arcsec = m.get_double_in("tolerance_arcsec", p.tolerance_arcsec, 0.1, 3600.0, "arcsec");
+  p.field_model = m.get_bool("field_model", p.field_model);
+  p.field_degree = int(m.get_int_in("field_degree", p.field_degree, 0, 6));
+  if (p.field_model) {
+    // The joint fit needs at least as many distinct start field points per axis as the basis has terms.
+    const int terms = (p.field_degree + 1) * (p.field_degree + 2) / 2;
+    for (const double d : {0.0, 90.0}) {
+      std::vector<std::array<double, 2>> points;
+      for (const auto& r : s.calibration.runs) {
+        if (std::fabs(r.direction_deg - d) > 1e-9) continue;
+        const auto pt = experiments::run_start_deg(r);
+        if (std::find(points.begin(), points.end(), pt) == points.end()) points.push_back(pt);
+      }
+      if (int(points.size()) < terms)
+        m.fail("field_model", "a field model of degree " + std::to_string(p.field_degree) + " needs " +
+                                  std::to_string(terms) + " micro-step runs at distinct field points along " +
+                                  (d == 0.0 ? "x" : "y") + " (direction_deg " + (d == 0.0 ? "0" : "90") + "), found " +
+                                  std::to_string(points.size()));
+    }
+  }
   root.check_unused();
   return s;
 }

@@ -27,6 +27,11 @@
 //   k_sigma           1       5                             extraction threshold
 //   min_area_px       px      3                             extraction minimum area
 //   tolerance_arcsec  arcsec  10                            identification pair tolerance
+//   field_model       -       false                         also the field-dependent position model
+//                                                           (compensation_field.h), fitted jointly on every
+//                                                           micro-step run of an axis at its start field point and
+//                                                           evaluated at each star's field angles ("field")
+//   field_degree      1       2                             its degree in field position
 // The micro-step sections ([microstep], [[microstep.run]], [centroid],
 // [compensation]) are those of `starsim microstep`; [sky] that of
 // `starsim starmap` ([attitude] is not read: the attitudes are drawn).
@@ -54,6 +59,8 @@ struct MonteCarloParams {
   double k_sigma = 5.0;
   int min_area_px = 3;
   double tolerance_arcsec = 10.0;
+  bool field_model = false;
+  int field_degree = 2;
 };
 
 struct AttitudeMcScenario {

@@ -637,6 +637,31 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
         "the focal length and each frame's star count; weighted: the same with the solution's weights and each "
         "star's own centroid spread (per half magnitude) and lever arm.\n\n"
         "Files: attitudes.csv (per frame), summary.csv, by_stars.csv, by_mag_limit.csv, plots/, models/.\n";
+  // The noise against the star count and the magnitude limit, and the plots.
+  auto md_table = [&](const io::Table& t, const std::vector<std::size_t>& cols, const std::string& title) {
+    md << "\n## " << title << "\n\n|";
+    for (std::size_t c : cols) md << " " << t.columns()[c].name << " |";
+    md << "\n|";
+    for (std::size_t i = 0; i < cols.size(); ++i) md << "---|";
+    md << "\n";
+    for (std::size_t r = 0; r < t.rows(); ++r) {
+      md << "|";
+      for (std::size_t c : cols) {
+        const auto type = t.columns()[c].type;
+        md << " "
+           << (type == io::ColumnType::Text      ? t.text(r, c)
+               : type == io::ColumnType::Integer ? std::to_string(t.integer(r, c))
+                                                 : fmt(t.real(r, c)))
+           << " |";
+      }
+      md << "\n";
+    }
+  };
+  md_table(by_stars, {0, 1, 2, 3, 4, 7, 8}, "Noise against the stars used (arcsec)");
+  md_table(by_limit, {0, 1, 2, 3, 6, 7}, "Noise against the magnitude limit (arcsec)");
+  md << "\n## Plots\n\n![error distribution](plots/error_distribution.png)\n"
+     << "![noise against the stars used](plots/error_vs_stars.png)\n";
+  if (L > 1) md << "![noise against the magnitude limit](plots/error_vs_mag_limit.png)\n";
   io::write_text_atomic(out.path("report.md"), md.str());
   out.commit();
   return o.str();

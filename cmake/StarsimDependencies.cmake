@@ -2,6 +2,22 @@
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
 find_package(OpenImageIO REQUIRED)   # needs openimageio-tools for its config to load
+# Debian 12's OpenImageIO config lists /usr/include/opencv4 among its include
+# directories although libopenimageio-dev does not depend on libopencv-dev;
+# CMake refuses a missing one at generate time. starsim includes no OpenCV
+# header, so the paths that do not exist are dropped.
+foreach(_prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
+  get_target_property(_dirs OpenImageIO::OpenImageIO ${_prop})
+  if(_dirs)
+    set(_kept "")
+    foreach(_d IN LISTS _dirs)
+      if(EXISTS "${_d}" OR _d MATCHES "^\\$<")
+        list(APPEND _kept "${_d}")
+      endif()
+    endforeach()
+    set_target_properties(OpenImageIO::OpenImageIO PROPERTIES ${_prop} "${_kept}")
+  endif()
+endforeach()
 find_package(OpenEXR REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)

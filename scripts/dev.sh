@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 PACKAGES=(build-essential cmake pkg-config libeigen3-dev libopenimageio-dev
   openimageio-tools libopenexr-dev libtbb-dev catch2 libcfitsio-dev libtomlplusplus-dev
   libcli11-dev nlohmann-json3-dev librandom123-dev zlib1g-dev python3 python3-numpy python3-astropy python3-sep source-extractor
-  clang libclang-rt-14-dev librsvg2-dev fonts-dejavu-core xplanet)
+  clang libclang-rt-14-dev librsvg2-dev fonts-dejavu-core xplanet libnlopt-cxx-dev)
 
 install_missing() {
   local missing=()

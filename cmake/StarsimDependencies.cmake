@@ -27,6 +27,10 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CFITSIO REQUIRED IMPORTED_TARGET cfitsio)
 pkg_check_modules(RSVG REQUIRED IMPORTED_TARGET librsvg-2.0)
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
+# NLopt (libnlopt-cxx-dev): its C library and the header-only C++ wrapper,
+# found directly (Debian ships two NLopt CMake configs with different targets).
+find_path(NLOPT_INCLUDE_DIR nlopt.hpp REQUIRED)
+find_library(NLOPT_LIBRARY nlopt REQUIRED)
 if(STARSIM_BUILD_TESTS)
   find_package(Catch2 2 REQUIRED)
   include(Catch)

@@ -14,7 +14,7 @@ function(starsim_add_test name)
   catch_discover_tests(${name} TEST_PREFIX "${name}: " EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(_m core optics detector io analysis sim sky starmap experiments study)
+foreach(_m core optics detector io analysis sim sky starmap experiments study calibrate)
   add_subdirectory(${_m})
 endforeach()
 
@@ -130,6 +130,14 @@ foreach(_t seed_sensor no_lens noise_only reproducible)
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/attitude_checks.py $<TARGET_FILE:starsim_cli>
                    ${CMAKE_CURRENT_BINARY_DIR}/cli-work/attitude-${_t} ${_t})
   set_tests_properties("cli: attitude: ${_t}" PROPERTIES TIMEOUT 600)
+endforeach()
+
+# `starsim calibrate`: outputs, the calibrated scenario in microstep, reproducible folders.
+foreach(_t outputs reproducible)
+  add_test(NAME "cli: calibrate: ${_t}"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/calibrate_checks.py $<TARGET_FILE:starsim_cli>
+                   ${CMAKE_CURRENT_BINARY_DIR}/cli-work/calibrate-${_t} ${_t})
+  set_tests_properties("cli: calibrate: ${_t}" PROPERTIES TIMEOUT 600)
 endforeach()
 
 # The analysis library against SEP (python3-sep), issue 12's oracle.

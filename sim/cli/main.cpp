@@ -29,6 +29,7 @@
 #include "commands.h"
 #include "starsim/core/error.h"
 #include "starsim/attitude/attitude_mc.h"
+#include "starsim/calibrate/calibrate.h"
 #include "starsim/experiments/compensate.h"
 #include "starsim/experiments/extract_run.h"
 #include "starsim/experiments/microstep_report.h"
@@ -313,6 +314,17 @@ int main(int argc, char** argv) {
   set_option(att);
   common(att);
 
+  // calibrate
+  auto* cal = app.add_subcommand("calibrate", "fit a micro-step scenario's unknown parameters to measured figures or "
+                                               "curves (NLopt: a global method, then a local one)");
+  std::string cal_file, cal_out;
+  cal->add_option("calibration", cal_file, "calibration TOML with [calibrate], its parameters and targets "
+                                           "(scenarios/calibrate/)")->required();
+  cal->add_option("--out", cal_out, "output folder (replaced as a whole by the new run)");
+  cal->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
+  set_option(cal);
+  common(cal);
+
   // sweep
   auto* sweep = app.add_subcommand("sweep", "sweep error sources: one micro-step experiment per point, collected");
   std::string sweep_file, sweep_out;
@@ -420,9 +432,10 @@ int main(int argc, char** argv) {
     const std::string first = argc > 1 ? argv[1] : "";
     if (!first.empty() && first[0] != '-' && first != "render" && first != "microstep" && first != "sweep" &&
         first != "regress" && first != "merge" && first != "compensate" && first != "fieldgrid" &&
-        first != "starmap" && first != "extract" && first != "attitude")
+        first != "starmap" && first != "extract" && first != "attitude" && first != "calibrate")
       msg = "unknown command '" + first +
-            "' (commands: render, microstep, fieldgrid, starmap, extract, attitude, sweep, regress, merge, compensate)";  // e.g. "starsim rendr"
+            "' (commands: render, microstep, fieldgrid, starmap, extract, attitude, calibrate, sweep, regress, merge, "
+            "compensate)";  // e.g. "starsim rendr"
     std::cerr << "starsim: error: " << msg << " (starsim --help)\n";
     return 2;
   }
@@ -543,6 +556,16 @@ int main(int argc, char** argv) {
       const std::string summary = starsim::attitude::run_attitude_mc(scn, opt);
       console.finish();
       out(summary);
+    }
+    if (*cal) {
+      if (cal_out.empty()) throw starsim::InputError("calibrate: --out FOLDER is required");
+      const auto spec = starsim::calibrate::load_calibration(cal_file, overrides);
+      starsim::calibrate::CalibrateOptions opt;
+      opt.force = force;
+      opt.monitor = console.monitor("calibrate");
+      const std::string report = starsim::calibrate::run_calibrate(spec, cal_out, opt);
+      console.finish();
+      out(report);
     }
     if (*sweep && scale.active()) return starsim::cli::sweep_scale_out(sweep_file, override_args, sweep_out, scale, cli);
     if (*sweep) {

@@ -64,6 +64,12 @@ BASES = {
 # A small attitude Monte Carlo: the micro-step base, a [sky], 2 attitudes.
 BASES["attitude"] = {**BASES["microstep"], "sky": {"catalogue": '"bsc"', "mag_limit": "6.0"},
                      "montecarlo": {"attitudes": "2", "models": '["polynomial"]'}}
+# A small calibration: the embedded paper scenario, one parameter, one target.
+BASES["calibrate"] = {
+    "calibrate": {"base": '"builtin:hu2017"', "replicates": "1"},
+    "calibrate.parameter": [{"key": '"psf.sigma_px"', "min": "0.3", "max": "0.5"}],
+    "calibrate.target": [{"name": '"centre"', "run": '"centre_x"', "value": "0.0419", "rel_sigma": "0.05"}],
+}
 
 
 def render_toml(doc):
@@ -176,7 +182,7 @@ def build_case(case, work):
         if "s.toml" not in case.get("args", []):
             args.append("s.toml")
     args += case.get("args", ["--out", "out"] if command in ("render", "microstep", "sweep", "fieldgrid", "starmap",
-                                                             "attitude") else [])
+                                                             "attitude", "calibrate") else [])
     return args
 
 

@@ -48,8 +48,8 @@ def table1():
 
 
 def test_perturb():
-    cases = [("fill factor -0.05", "detector.fill_x=0.70"), ("threshold +5 DN", "centroid.threshold_dn=120"),
-             ("PSF sigma +5%", "psf.sigma_px=0.42"), ("another centroider", "centroid.method=squared_cog"),
+    cases = [("fill factor -0.05", "detector.fill_x=0.737"), ("threshold +5 DN", "centroid.threshold_dn=137.6"),
+             ("PSF sigma +5%", "psf.sigma_px=0.496"), ("another centroider", "centroid.method=squared_cog"),
              ("polynomial of order 5", "compensation.order=5")]
     for what, s in cases:
         r = run(["regress", table1(), "--set", s])

@@ -2,6 +2,8 @@
 // and fitted models applied from their JSON files (starsim compensate).
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -49,15 +51,30 @@ std::string slurp(const std::filesystem::path& p) {
 
 }  // namespace
 
-TEST_CASE("the Table 1 reproduction runs and the centre's uncompensated std(DX) is within 15% of the seed's 0.0419 px",
+TEST_CASE("the calibrated paper scenario reproduces all 8 figures of the seed's Table 1 within 10%, RMS within 6%",
           "[table1][regression]") {
   const MicrostepScenario s = default_microstep_scenario();
   const MicrostepResults r = compute_microstep(s);
-  const MethodResult* centre = r.result("centre_x", Axis::X, "none");
-  REQUIRE(centre);
-  const double before = centre->metrics.step.std_before;
-  INFO("centre std(DX) " << before << " px, seed 0.0419");
-  CHECK(std::abs(before / 0.0419 - 1) < 0.15);
+  struct Figure {
+    const char* run;
+    const char* method;
+    double seed;
+  };
+  const Figure figures[] = {{"centre_x", "none", 0.0419},    {"centre_x", "polynomial", 0.0146},
+                            {"centre_x", "sine", 0.0198},    {"edge_x", "none", 0.0484},
+                            {"edge_x", "polynomial", 0.0200}, {"edge_x", "sine", 0.0281},
+                            {"diagonal_45", "none", 0.0359}, {"diagonal_45", "polynomial", 0.0215}};
+  double ss = 0;
+  for (const auto& f : figures) {
+    const MethodResult* m = r.result(f.run, Axis::X, f.method);
+    REQUIRE(m);
+    const double v = std::string(f.method) == "none" ? m->metrics.step.std_before : m->metrics.step.std_after;
+    const double d = v / f.seed - 1;
+    INFO(f.run << " " << f.method << ": " << v << " px against the seed's " << f.seed);
+    CHECK(std::abs(d) < 0.10);
+    ss += d * d;
+  }
+  CHECK(std::sqrt(ss / 8) < 0.06);
   // Every row of the table is there, with the seed's figures beside.
   for (const char* run : {"centre_x", "edge_x", "diagonal_45"})
     for (const char* method : {"none", "polynomial", "sine"}) CHECK(r.result(run, Axis::X, method));
@@ -68,10 +85,10 @@ TEST_CASE("the Table 1 reproduction runs and the centre's uncompensated std(DX) 
     CHECK(md.find(seed) != std::string::npos);
   // The seed's method, fitted and applied at the centre, lowers its own metric.
   CHECK(r.result("centre_x", Axis::X, "polynomial")->metrics.step.improvement > 0.3);
-  // Ours: away from the reference's sub-pixel row the 2-D (UX, UY) model
-  // corrects the true position better than the 1-D direct fit.
-  const MethodResult* two = r.result("transfer_uy000", Axis::X, "fourier2d");
-  const MethodResult* one = r.result("transfer_uy000", Axis::X, "position");
+  // Ours: at another sub-pixel row (UY 0.25) than the reference's, the 2-D
+  // (UX, UY) model corrects the true position better than the 1-D direct fit.
+  const MethodResult* two = r.result("transfer_uy025", Axis::X, "fourier2d");
+  const MethodResult* one = r.result("transfer_uy025", Axis::X, "position");
   REQUIRE(two);
   REQUIRE(one);
   CHECK(two->metrics.position.rms_after < one->metrics.position.rms_after);

@@ -183,13 +183,13 @@ TEST_CASE("Every render scenario shipped in scenarios/ loads without error", "[s
   int n = 0;
   for (const auto& e : fs::recursive_directory_iterator(fs::path(STARSIM_SOURCE_DIR) / "scenarios")) {
     // Micro-step scenarios, sweep files, regression studies, baselines and star
-    // maps are loaded by their own tests (test_experiments, sweep_checks.py,
-    // test_regress, test_starmap).
+    // maps and calibrations are loaded by their own tests (test_experiments,
+    // sweep_checks.py, test_regress, test_starmap, test_calibrate).
     if (e.path().extension() != ".toml") continue;
     std::ifstream in(e.path());
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     bool other = false;
-    for (const char* section : {"[microstep]", "[sweep]", "[regress]", "[baseline]", "[sky]", "[attitude]"})
+    for (const char* section : {"[microstep]", "[sweep]", "[regress]", "[baseline]", "[sky]", "[attitude]", "[calibrate]"})
       other = other || text.find(std::string("\n") + section) != std::string::npos || text.rfind(section, 0) == 0;
     if (other) continue;
     INFO(e.path());

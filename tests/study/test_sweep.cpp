@@ -200,8 +200,9 @@ start_uy = 0.25
 TEST_CASE("peak_full_scale sets the electrons that fill the peak pixel k times", "[sweep]") {
   auto s = experiments::default_microstep_scenario({scene::parse_unset("microstep.electrons"),
                                                     scene::parse_override("microstep.peak_full_scale=2.0")});
-  // Paper scenario: FS = (255 - 8) x 40 e-; p_max of sigma 0.40 px on the 0.75 x 1 sensitive area.
-  const double p = std::erf(0.375 / (0.40 * std::sqrt(2.0))) * std::erf(0.5 / (0.40 * std::sqrt(2.0)));
+  // Paper scenario: FS = (255 - 8) x 40 e-; p_max of the spot (sigma_px) on the fill_x x 1 sensitive area.
+  const double sig = s.base.psf.gaussian.sigma_x_px, half = 0.5 * s.base.detector.response.fill_x;
+  const double p = std::erf(half / (sig * std::sqrt(2.0))) * std::erf(0.5 / (sig * std::sqrt(2.0)));
   CHECK(s.microstep.electrons == Approx(2.0 * 247 * 40 / p).epsilon(1e-6));
   CHECK(s.microstep.brightness_key == "microstep.peak_full_scale");
   CHECK_THROWS_WITH(experiments::default_microstep_scenario({scene::parse_unset("microstep.magnitude")}),

@@ -124,7 +124,7 @@ std::vector<TurntablePosition> trajectory(const MicrostepScenario& s, const RunS
     fx0 = fa.x_deg;
     fy0 = fa.y_deg;
   }
-  const double step_deg = s.microstep.step_arcsec / 3600.0;
+  const double step_deg = run_step_arcsec(s.microstep, run) / 3600.0;
   const double sigma_deg = s.microstep.turntable_error_arcsec / 3600.0;
   std::vector<TurntablePosition> out(std::size_t(s.microstep.positions));
   for (int i = 0; i < s.microstep.positions; ++i) {

@@ -144,6 +144,7 @@ RunSpec load_run(const ParamTable& t, int index, const scene::Scenario& base, co
   }
   r.direction_deg = t.get_double("direction_deg", r.direction_deg);
   if (std::abs(r.direction_deg) > 360.0) t.fail("direction_deg", "must be within +-360 deg");
+  if (t.has("step_arcsec")) r.step_arcsec = t.get_double_in("step_arcsec", m.step_arcsec, 1e-6, 3600.0, "arcsec");
   {
     const auto [fx, fy] = run_start_deg(r);
     const optics::PixelPosition p = base.camera_model().project(fx, fy);
@@ -158,7 +159,7 @@ RunSpec load_run(const ParamTable& t, int index, const scene::Scenario& base, co
     }
     // The travel must fit in the window (with 4 px to spare, as run_window checks exactly).
     const double scale = base.camera_model().plate_scale(fx, fy).radial_arcsec_per_px;
-    const double travel = (m.positions - 1) * m.step_arcsec / scale;
+    const double travel = (m.positions - 1) * run_step_arcsec(m, r) / scale;
     if (travel > m.window_px - 4) {
       std::ostringstream os;
       os << "run '" << t.get_string("name", "") << "' travels about " << std::setprecision(3) << travel

@@ -78,6 +78,7 @@ std::string describe(const MicrostepScenario& s, const StudyRun& r) {
   }
   if (a.x && !a.y && r.x) o << ", UY " << fixed(mean_frac(ty), 2) << " (measured " << fixed(mean_frac(r.x->across), 2) << ")";
   if (a.y && !a.x && r.y) o << ", UX " << fixed(mean_frac(tx), 2) << " (measured " << fixed(mean_frac(r.y->across), 2) << ")";
+  if (sp.step_arcsec) o << ", step " << fixed(*sp.step_arcsec, 3) << "\"";
   if (sp.psf_sigma_px) o << ", PSF σ " << fixed(*sp.psf_sigma_px, 2) << " px";
   else if (s.base.psf.model == scene::PsfModel::Gaussian) o << ", PSF σ " << fixed(s.base.psf.gaussian.sigma_x_px, 2) << " px";
   const auto start = run_start_deg(sp);
@@ -170,7 +171,6 @@ void markdown_table1(std::ostringstream& o, const MicrostepResults& r) {
     const double b = row.none->metrics.step.std_before;
     o << "- " << row.label << ": std(DX) before " << fixed(b) << " px vs the seed's " << fixed(sd.before) << " ("
       << (b > sd.before ? "+" : "") << fixed(100 * (b / sd.before - 1), 1) << "%)";
-    if (row.seed == 0) o << " — the one tuned figure (centroid.threshold_dn)";
     if (row.poly)
       o << "; polynomial improvement " << percent(impr(row.poly)) << " vs " << percent(sd.poly_improvement);
     if (row.sine && std::isfinite(sd.sine_improvement))
@@ -179,7 +179,8 @@ void markdown_table1(std::ostringstream& o, const MicrostepResults& r) {
         << ")";
     o << ".\n";
   }
-  o << "\nOnly the first figure was tuned; the rest are predictions of the simulator.\n\n";
+  o << "\nThe embedded paper scenario is calibrated to the seed's 8 figures (`starsim calibrate "
+       "scenarios/calibrate/table1.toml`, README \"Calibration\"); for any other scenario they are predictions.\n\n";
 }
 
 void markdown_methods(std::ostringstream& o, const MicrostepResults& r) {

@@ -2,6 +2,7 @@
 #include "starsim/experiments/microstep_study.h"
 
 #include <filesystem>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <set>
@@ -361,7 +362,9 @@ MicrostepResults compute_microstep(const MicrostepScenario& s, const Monitor& mo
   const auto t0 = std::chrono::steady_clock::now();
   for (const auto& run : s.runs)
     if (run.frames_csv.empty())
-      if (const double kept = run_flux_kept(s, run); 1.0 - kept > 2.0 * s.base.render.flux_eps + 1e-12)
+      // Below 1e-6 of the flux the loss is the quadrature's rounding, not the
+      // window (the message shows 3 decimals of a percent).
+      if (const double kept = run_flux_kept(s, run); 1.0 - kept > std::max(2.0 * s.base.render.flux_eps, 1e-6))
         monitor.warning(s.base.file + ": run '" + run.name + "': " + detail::fixed(100.0 * (1.0 - kept), 3) +
                         "% of the star's flux falls outside its rendered window (microstep.window_px = " +
                         std::to_string(s.microstep.window_px) + ", render.max_radius_px = " +

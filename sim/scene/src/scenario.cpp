@@ -401,7 +401,7 @@ const std::vector<std::string>& all_sections() {
   static const std::vector<std::string> s{"scene",     "camera", "photometry", "psf",          "detector", "render",
                                           "output",    "star",   "microstep",  "centroid",     "compensation",
                                           "report",    "sweep",  "regress",    "fieldgrid",    "sky",      "attitude",
-                                          "motion",    "starmap", "montecarlo"};
+                                          "motion",    "starmap", "montecarlo", "calibrate"};
   return s;
 }
 

@@ -173,6 +173,31 @@ SweepSpec parse_sweep(const std::string& text, const std::string& file, const st
   return s;
 }
 
+BaseScenario load_base_scenario(const ParamTable& t, const std::string& dir) {
+  BaseScenario b;
+  const auto base = t.opt_string("base");
+  if (!base || base->empty()) t.fail("base", "name the base scenario: a path relative to this file, or \"builtin:hu2017\"");
+  b.base = *base;
+  if (b.base == "builtin:hu2017") {
+    b.file = "<builtin:hu2017>";
+    b.text = experiments::default_microstep_scenario_text();
+    b.dir = ".";
+  } else if (b.base.rfind("builtin:", 0) == 0) {
+    t.fail("base", "'" + b.base + "' is not a built-in scenario (there is \"builtin:hu2017\")");
+  } else {
+    std::filesystem::path p(b.base);
+    if (p.is_relative()) p = std::filesystem::path(dir) / p;
+    b.file = p.lexically_normal().string();
+    try {
+      b.text = scene::read_scenario_text(b.file);
+    } catch (const InputError& e) {
+      t.fail("base", e.what());
+    }
+    b.dir = p.has_parent_path() ? p.parent_path().string() : ".";
+  }
+  return b;
+}
+
 SweepSpec parse_sweep_section(const ParamTable& root, const std::string& text, const std::string& file,
                               const std::string& dir, const std::vector<scene::Override>& overrides) {
   SweepSpec s;
@@ -182,26 +207,11 @@ SweepSpec parse_sweep_section(const ParamTable& root, const std::string& text, c
   if (!root.has_table("sweep")) root.fail("sweep", "a sweep file needs a [sweep] section");
   const ParamTable t = root.sub("sweep");
   s.title = t.get_string("title", std::filesystem::path(file).stem().string());
-  const auto base = t.opt_string("base");
-  if (!base || base->empty()) t.fail("base", "name the base scenario: a path relative to this file, or \"builtin:hu2017\"");
-  s.base = *base;
-  if (s.base == "builtin:hu2017") {
-    s.base_file = "<builtin:hu2017>";
-    s.base_text = experiments::default_microstep_scenario_text();
-    s.base_dir = ".";
-  } else if (s.base.rfind("builtin:", 0) == 0) {
-    t.fail("base", "'" + s.base + "' is not a built-in scenario (there is \"builtin:hu2017\")");
-  } else {
-    std::filesystem::path p(s.base);
-    if (p.is_relative()) p = std::filesystem::path(dir) / p;
-    s.base_file = p.lexically_normal().string();
-    try {
-      s.base_text = scene::read_scenario_text(s.base_file);
-    } catch (const InputError& e) {
-      t.fail("base", e.what());
-    }
-    s.base_dir = p.has_parent_path() ? p.parent_path().string() : ".";
-  }
+  const BaseScenario b = load_base_scenario(t, dir);
+  s.base = b.base;
+  s.base_file = b.file;
+  s.base_text = b.text;
+  s.base_dir = b.dir;
   // sweep.unset (keys of the base removed, e.g. microstep.electrons when an
   // axis sweeps microstep.peak_full_scale), then sweep.set (fixed overrides
   // "KEY=VALUE" as --set takes them), then the command line's, then the axes.

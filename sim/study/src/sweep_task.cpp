@@ -89,6 +89,37 @@ TaskResult task_from_json(const nlohmann::json& j, const std::string& what) {
   return r;
 }
 
+Table task_metrics(const experiments::MicrostepScenario& s, const experiments::MicrostepResults& r) {
+  Table t("task", task_columns());
+  for (const auto& mr : r.results) {
+    const experiments::StudyRun* sr = r.find(mr.run);
+    const analysis::AxisSeries& series = *sr->axis(mr.axis);
+    const bool none = mr.method == "none";
+    double std_dx = none ? mr.metrics.step.std_before : mr.metrics.step.std_after;
+    double rms = none ? mr.metrics.position.rms_before
+                      : (mr.metrics.position.available ? mr.metrics.position.rms_after : kNaN);
+    double sigma = none ? mr.err_std_before : mr.err_std_after;
+    double amp = kNaN, locked = kNaN, sc = kNaN, bound = kNaN, ratio = kNaN;
+    if (none) {
+      if (series.has_truth()) amp = analysis::s_curve_amplitude(series.ux, series.error);
+      int k = 0;
+      for (double dx : series.dx) k += std::abs(dx) < 0.2 * std::abs(series.mean_dx);
+      locked = double(k) / double(series.steps());
+      sc = scatter(sr->measured, mr.axis);
+      bound = crb(s, sr->measured, mr.axis);
+      ratio = sc / bound;
+    } else if (mr.domain == "position" && series.has_truth()) {
+      const auto& model = *r.models(mr.axis)->models.at(mr.method);
+      std::vector<double> e = analysis::corrected_positions(model, series);
+      for (std::size_t i = 0; i < e.size(); ++i) e[i] -= series.truth[i];
+      amp = analysis::s_curve_amplitude(series.ux, e);
+    }
+    t.add_row({mr.run, std::string(analysis::axis_name(mr.axis)), mr.method, std_dx, rms, sigma, amp, locked, sc,
+               bound, ratio});
+  }
+  return t;
+}
+
 TaskResult run_task(const SweepPlan& plan, const SweepTask& task, const Monitor& monitor) {
   if (!plan.points[task.point].loaded) throw std::logic_error("run_task: point not loaded in this partial plan");
   experiments::MicrostepScenario s = plan.points[task.point].scenario;
@@ -113,32 +144,7 @@ TaskResult run_task(const SweepPlan& plan, const SweepTask& task, const Monitor&
   for (const auto* am : {r.models(Axis::X), r.models(Axis::Y)})
     if (am)
       for (const auto& n : am->notes) out.notes.push_back(n);
-  for (const auto& mr : r.results) {
-    const experiments::StudyRun* sr = r.find(mr.run);
-    const analysis::AxisSeries& series = *sr->axis(mr.axis);
-    const bool none = mr.method == "none";
-    double std_dx = none ? mr.metrics.step.std_before : mr.metrics.step.std_after;
-    double rms = none ? mr.metrics.position.rms_before
-                      : (mr.metrics.position.available ? mr.metrics.position.rms_after : kNaN);
-    double sigma = none ? mr.err_std_before : mr.err_std_after;
-    double amp = kNaN, locked = kNaN, sc = kNaN, bound = kNaN, ratio = kNaN;
-    if (none) {
-      if (series.has_truth()) amp = analysis::s_curve_amplitude(series.ux, series.error);
-      int k = 0;
-      for (double dx : series.dx) k += std::abs(dx) < 0.2 * std::abs(series.mean_dx);
-      locked = double(k) / double(series.steps());
-      sc = scatter(sr->measured, mr.axis);
-      bound = crb(s, sr->measured, mr.axis);
-      ratio = sc / bound;
-    } else if (mr.domain == "position" && series.has_truth()) {
-      const auto& model = *r.models(mr.axis)->models.at(mr.method);
-      std::vector<double> e = analysis::corrected_positions(model, series);
-      for (std::size_t i = 0; i < e.size(); ++i) e[i] -= series.truth[i];
-      amp = analysis::s_curve_amplitude(series.ux, e);
-    }
-    out.metrics.add_row({mr.run, std::string(analysis::axis_name(mr.axis)), mr.method, std_dx, rms, sigma, amp, locked,
-                         sc, bound, ratio});
-  }
+  out.metrics = task_metrics(s, r);
   return out;
 }
 

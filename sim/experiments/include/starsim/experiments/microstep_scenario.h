@@ -68,6 +68,7 @@ struct RunSpec {
   std::optional<double> start_ux;      // sub-pixel x of the start, [0, 1)
   std::optional<double> start_uy;      // sub-pixel y of the start, [0, 1)
   std::optional<double> psf_sigma_px;  // Gaussian sigma override (wider PSF); base PSF must be Gaussian
+  std::optional<double> step_arcsec;   // this run's turntable step along its direction (default microstep.step_arcsec)
   RunRole role = RunRole::Evaluation;
   std::string frames_csv;              // non-empty: measured frames on disk (absolute path)
   int index = 0;                       // position in the file: keys its random numbers
@@ -75,6 +76,10 @@ struct RunSpec {
 
 // The start field point (x, y) of a run, deg: (field_x_deg, field_y_deg), or tilt_deg along the direction.
 std::array<double, 2> run_start_deg(const RunSpec& run);
+// The run's turntable step along its direction, arcsec.
+inline double run_step_arcsec(const MicrostepParams& m, const RunSpec& run) {
+  return run.step_arcsec ? *run.step_arcsec : m.step_arcsec;
+}
 
 // [centroid]
 // | key          | unit | default          | meaning                                      |

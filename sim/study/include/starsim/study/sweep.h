@@ -113,6 +113,17 @@ SweepSpec parse_sweep(const std::string& text, const std::string& file, const st
 // --set take them), in that order; InputError at the list's line.
 std::vector<scene::Override> read_override_lists(const scene::ParamTable& t);
 
+// The base scenario a table names with its `base` key ([sweep], [calibrate]):
+// a path relative to `dir`, or "builtin:hu2017" (the embedded paper scenario).
+// InputError at the key when it is missing, unknown or unreadable.
+struct BaseScenario {
+  std::string base;  // as written
+  std::string file;  // resolved path ("<builtin:hu2017>" for the embedded one)
+  std::string text;
+  std::string dir;   // its folder (relative paths inside it)
+};
+BaseScenario load_base_scenario(const scene::ParamTable& t, const std::string& dir);
+
 // The [sweep] section of a document whose other sections the caller reads
 // (starsim regress: [regress]); the caller runs root.check_unused().
 SweepSpec parse_sweep_section(const scene::ParamTable& root, const std::string& text, const std::string& file,

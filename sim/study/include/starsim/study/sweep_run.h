@@ -55,6 +55,9 @@ TaskResult task_from_json(const nlohmann::json& j, const std::string& what);
 // the point's data cannot support is a note, and the task keeps its
 // uncorrected metrics.
 TaskResult run_task(const SweepPlan& plan, const SweepTask& task, const Monitor& monitor = {});
+// The metric table of one experiment (run, axis, method, then the metrics),
+// given the scenario it ran: what run_task records.
+Table task_metrics(const experiments::MicrostepScenario& s, const experiments::MicrostepResults& r);
 
 struct SweepResults {
   Table points;    // point, label, one column per axis, replicates, seeds

@@ -227,13 +227,20 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
     g.label = "global phase";
     bestline.label = "best so far";
     loc.label = "local phase";
-    cur.label = "curvature";
+    cur.label = "curvature and slices";
     g.color = "#1f77b4";
     loc.color = "#2ca02c";
     cur.color = "#999999";
     bestline.style = experiments::PlotSeries::Style::Line;
     bestline.color = "#d62728";
+    // Points where a figure could not be measured (the objective's 1e12
+    // penalty) would flatten the plot: counted in the title instead.
+    int failed = 0;
     for (const auto& r : res.progress) {
+      if (r.objective >= 1e11) {
+        ++failed;
+        continue;
+      }
       auto& s = r.phase == "global" ? g : r.phase == "local" ? loc : cur;
       s.x.push_back(r.evaluation);
       s.y.push_back(std::log10(std::max(r.objective, 1e-12)));
@@ -243,6 +250,9 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
     for (auto* s : {&g, &loc, &cur})
       if (!s->x.empty()) pp.series.push_back(*s);
     pp.series.push_back(bestline);
+    if (failed)
+      pp.title += " (" + std::to_string(failed) + " evaluation" + (failed > 1 ? "s" : "") +
+                  " with unmeasurable figures not shown)";
   }
   const std::string progress_svg = experiments::render_svg(pp);
   experiments::PlotSpec ps;

@@ -229,6 +229,10 @@ TEST_CASE("bad calibration files are refused naming the key", "[calibrate][error
               "[[calibrate.target]]\nname = \"a\"\nrun = \"centre_x\"\nmetric = \"improvement_pct\"\nvalue = 50.0\nsigma = 5.0\n",
           "improvement_pct needs a method");
   refused("[calibrate]\nbase = \"base.toml\"\n" + std::string(kParams) +
+              "[[calibrate.target]]\nname = \"a\"\nrun = \"centre_x\"\nmethod = \"sine\"\nmetric = \"s_curve\"\n"
+              "value = 0.1\nsigma = 0.01\n",
+          "corrects steps, not positions");
+  refused("[calibrate]\nbase = \"base.toml\"\n" + std::string(kParams) +
               "[[calibrate.target]]\nname = \"a\"\nrun = \"centre_x\"\nbins = 8\n",
           "give frames_csv");
   refused("[calibrate]\nbase = \"base.toml\"\n" + t, "calibrate.parameter");

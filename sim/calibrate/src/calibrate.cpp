@@ -207,7 +207,9 @@ struct Context {
       it = cache.emplace(u, evaluate(*spec, theta(u))).first;
       ++result->evaluations;
       const double f = it->second.objective;
-      if (f < best && phase != "curvature") best = f, best_u = u;
+      // The best point is the optimiser's: the curvature and the slices
+      // only probe around it (a slice point below it is reported instead).
+      if (f < best && (phase == "global" || phase == "local")) best = f, best_u = u;
       result->progress.push_back({result->evaluations, phase, it->second.theta, f, best});
       monitor->progress("evaluations", std::uint64_t(result->evaluations), std::max<std::uint64_t>(budget, result->evaluations));
     }

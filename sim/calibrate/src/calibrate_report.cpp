@@ -166,6 +166,15 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
         "held at the best point; plots/profiles.svg) is the non-linear check: where the figures depend on a "
         "parameter only in quadrature (a noise floor), the curvature at a best point near zero says nothing and "
         "the slice tells.\n\n";
+  // A slice point below the best: the local phase stopped short of the minimum.
+  for (std::size_t p = 0; p < P; ++p)
+    for (const auto& [v, f] : res.parameters[p].profile)
+      if (f < best.objective - 1e-9 * std::max(1.0, best.objective)) {
+        md << "**Note:** the slice of " << spec.parameters[p].label << " reaches chi^2 = " << num(f, 5) << " at "
+           << num(v, 5) << ", below the best point's: the local phase stopped short of the minimum there (more "
+           << "optimizer.local_evaluations, or a tighter xtol_rel, would move it).\n\n";
+        break;
+      }
   double rms = 0;
   int nfig = 0;
   md << "| target | measured | model | +- (replicates) | difference | residual (sigma) |\n|---|---|---|---|---|---|\n";

@@ -98,9 +98,12 @@ Target load_target(const ParamTable& t, const std::string& dir) {
   g.metric = t.get_choice("metric", "std_dx", kMetrics);
   if (g.metric == "improvement_pct" && g.method == "none")
     t.fail("metric", "improvement_pct needs a method (the improvement of std(DX) over \"none\")");
-  if (g.method == "none" && g.metric != "std_dx" && g.metric != "rms_error" && g.metric != "sigma_error" &&
-      g.metric != "s_curve" && g.metric != "locked_fraction" && g.metric != "scatter")
-    t.fail("metric", "not a metric of the uncorrected run");
+  if (g.method != "none" && (g.metric == "locked_fraction" || g.metric == "scatter"))
+    t.fail("metric", g.metric + " is a property of the uncorrected run: method \"none\"");
+  const bool step_domain = g.method == "polynomial" || g.method == "sine" || g.method == "fourier";
+  if (step_domain && (g.metric == "rms_error" || g.metric == "sigma_error" || g.metric == "s_curve"))
+    t.fail("metric", "'" + g.method + "' corrects steps, not positions: its " + g.metric +
+                         " is undefined (use std_dx or improvement_pct)");
   const auto v = t.opt_double("value");
   if (!v) t.fail("value", "every figure target needs its measured value");
   g.value = *v;

@@ -116,11 +116,12 @@ std::string header(const std::string& optimizer) {
 
 TEST_CASE("a reduced noise-free calibration recovers two known parameters within 1%", "[calibrate]") {
   const std::string dir = fs::path(write_base()).parent_path().string();
-  // The targets: the model's own figures at the truth (sigma 0.45 px, fill 0.8).
+  // The targets: the model's own figures at the truth (sigma 0.47 px, fill
+  // 0.83), off the centre of the bounds where DIRECT samples first.
   CalibrationSpec probe = parse_calibration(header("global = \"none\"\nlocal = \"bobyqa\"") + kParams +
                                                 targets_text(0.03, 0.1, 0.03),
                                             "probe.toml", dir);
-  const Evaluation truth = evaluate(probe, {0.45, 0.8});
+  const Evaluation truth = evaluate(probe, {0.47, 0.83});
   REQUIRE(truth.failure.empty());
   REQUIRE(truth.model.size() == 3);
   const CalibrationSpec spec = parse_calibration(
@@ -131,8 +132,8 @@ TEST_CASE("a reduced noise-free calibration recovers two known parameters within
   REQUIRE(spec.runs == std::vector<std::string>{"centre_x", "edge_x"});
   const CalibrationResult r = run_calibration(spec);
   INFO("sigma " << r.best.theta[0] << " fill " << r.best.theta[1] << " chi2 " << r.best.objective);
-  CHECK(std::abs(r.best.theta[0] / 0.45 - 1) < 0.01);
-  CHECK(std::abs(r.best.theta[1] / 0.8 - 1) < 0.01);
+  CHECK(std::abs(r.best.theta[0] / 0.47 - 1) < 0.01);
+  CHECK(std::abs(r.best.theta[1] / 0.83 - 1) < 0.01);
   CHECK(r.best.objective < 0.01);
   REQUIRE(r.parameters.size() == 2);
   CHECK(r.parameters[0].status == "determined");

@@ -39,21 +39,18 @@ experiments::MicrostepScenario scenario_at(const CalibrationSpec& spec, const st
   for (const auto& r : s.runs)
     if (std::find(spec.runs.begin(), spec.runs.end(), r.name) != spec.runs.end()) kept.push_back(r);
   s.runs = std::move(kept);
+  // Only the methods the targets name, and the references of their axes.
   std::vector<std::string> methods;
-  for (const auto& g : spec.targets)
-    if (!g.curve && g.method != "none" && std::find(methods.begin(), methods.end(), g.method) == methods.end())
-      methods.push_back(g.method);
   bool any_x = false, any_y = false;
-  for (const auto& g : spec.targets)
-    if (!g.curve && g.method != "none") (g.axis == "x" ? any_x : any_y) = true;
+  for (const auto& g : spec.targets) {
+    if (g.curve || g.method == "none") continue;
+    (g.axis == "x" ? any_x : any_y) = true;
+    if (std::find(methods.begin(), methods.end(), g.method) == methods.end()) methods.push_back(g.method);
+  }
   if (!any_x) s.compensation.reference_x.clear();
   if (!any_y) s.compensation.reference_y.clear();
-  if (methods.empty()) {
-    s.compensation.model_file.clear();
-    s.compensation.model_x = s.compensation.model_y = nullptr;
-  }
   s.compensation.methods = methods;
-  if (!s.compensation.model_file.empty() && std::find(methods.begin(), methods.end(), "model") == methods.end()) {
+  if (std::find(methods.begin(), methods.end(), "model") == methods.end()) {
     s.compensation.model_file.clear();
     s.compensation.model_x = s.compensation.model_y = nullptr;
   }

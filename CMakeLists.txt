@@ -13,6 +13,7 @@ endif()
 option(STARSIM_BUILD_TESTS "Build the Catch2 tests" ON)
 option(STARSIM_BUILD_BENCH "Build the benchmarks" ON)
 option(STARSIM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(STARSIM_BUILD_PYTHON "Build the Python module pystarsim (pybind11-dev, python3-dev)" ON)
 
 add_compile_options(-Wall -Wextra)
 if(STARSIM_SANITIZE)
@@ -30,6 +31,11 @@ add_subdirectory(optics)
 add_subdirectory(detector)
 add_subdirectory(analysis)
 add_subdirectory(sim)
+# The Python module binds everything below it (python -> sim). A sanitizer
+# build leaves it out: Python would have to preload the sanitizer runtime.
+if(STARSIM_BUILD_PYTHON AND NOT STARSIM_SANITIZE)
+  add_subdirectory(python)
+endif()
 
 if(STARSIM_BUILD_TESTS)
   enable_testing()

@@ -12,7 +12,8 @@ cd "$(dirname "$0")/.."
 PACKAGES=(build-essential cmake pkg-config libeigen3-dev libopenimageio-dev
   openimageio-tools libopenexr-dev libtbb-dev catch2 libcfitsio-dev libtomlplusplus-dev
   libcli11-dev nlohmann-json3-dev librandom123-dev zlib1g-dev python3 python3-numpy python3-astropy python3-sep source-extractor
-  clang libclang-rt-14-dev librsvg2-dev fonts-dejavu-core xplanet libnlopt-cxx-dev)
+  clang libclang-rt-14-dev librsvg2-dev fonts-dejavu-core xplanet libnlopt-cxx-dev
+  pybind11-dev python3-dev python3-pytest python3-matplotlib python3-pandas)
 
 install_missing() {
   local missing=()
@@ -37,12 +38,25 @@ build() {  # build DIR [cmake args...]
   cmake --build "$dir" -j"$JOBS"
 }
 
+# Makes the build's Python module importable by Debian's /usr/bin/python3: a
+# .pth file in the user's site-packages names build/python (as an editable
+# install would). Run again from another checkout to point it there.
+register_python() {
+  [[ -d build/python/pystarsim ]] || return 0
+  local site
+  site=$(/usr/bin/python3 -m site --user-site)
+  mkdir -p "$site"
+  echo "$PWD/build/python" >"$site/pystarsim-build.pth"
+  /usr/bin/python3 -c 'import pystarsim; print("starsim: pystarsim", pystarsim.__version__, "imports from", pystarsim.__path__[0])'
+}
+
 cmd=${1:-main}
 install_missing
 case "$cmd" in
-  build) build build ;;
+  build) build build && register_python ;;
   main)
     build build -DSTARSIM_BUILD_TESTS=OFF -DSTARSIM_BUILD_BENCH=OFF
+    register_python
     ./build/sim/cli/starsim microstep --out out/microstep
     ;;
   test)

@@ -162,6 +162,17 @@ add_test(NAME "cli: truth.csv loads with astropy's default reader"
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-work/truth)
 set_tests_properties("cli: truth.csv loads with astropy's default reader" PROPERTIES SKIP_RETURN_CODE 77)
 
+# The Python module (pytest, python3-pytest): one ctest entry per file, on this
+# build's module and command line.
+if(TARGET pystarsim_core)
+  foreach(_t scenario render models experiments runtime)
+    add_test(NAME "python: test_${_t}"
+             COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${_t}.py)
+    set_tests_properties("python: test_${_t}" PROPERTIES TIMEOUT 900
+      ENVIRONMENT "PYTHONPATH=${STARSIM_PYTHON_DIR};STARSIM_CLI=$<TARGET_FILE:starsim_cli>;STARSIM_SOURCE_DIR=${PROJECT_SOURCE_DIR};MPLBACKEND=Agg")
+  endforeach()
+endif()
+
 # The installed CMake package works for a downstream project (skipped in
 # sanitizer builds, whose static libraries need the sanitizer runtime).
 if(NOT STARSIM_SANITIZE)

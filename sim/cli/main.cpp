@@ -120,16 +120,8 @@ class Console {
     if (done != total && now - last_ < std::chrono::milliseconds(200)) return;
     last_ = now;
     const double t = std::chrono::duration<double>(now - start_).count();
-    char buf[160];
-    int n = std::snprintf(buf, sizeof buf, "starsim %s: %s %llu/%llu (%.0f%%)", command.c_str(),
-                          std::string(stage).c_str(), (unsigned long long)done, (unsigned long long)total,
-                          total ? 100.0 * double(done) / double(total) : 100.0);
-    if (done > 0 && t > 0.2 && n > 0 && n < int(sizeof buf)) {
-      const double rate = double(done) / t, eta = double(total - done) / rate;
-      std::snprintf(buf + n, sizeof buf - std::size_t(n), ", %.3g/s, ETA %d:%02d", rate, int(eta) / 60,
-                    int(eta) % 60);
-    }
-    std::cerr << "\r\033[K" << buf << std::flush;
+    const std::string line = starsim::progress_line("starsim " + command, stage, done, total, t);
+    std::cerr << "\r\033[K" << line << std::flush;
     shown_ = true;
   }
 

@@ -32,4 +32,9 @@ struct Monitor {
   }
 };
 
+// "WHO: STAGE 12/200 (6%), 3.1/s, ETA 1:02" (rate and ETA once `seconds`
+// since the stage began exceed 0.2 s): the progress line of a terminal.
+std::string progress_line(std::string_view who, std::string_view stage, std::uint64_t done, std::uint64_t total,
+                          double seconds);
+
 }  // namespace starsim

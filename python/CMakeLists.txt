@@ -10,9 +10,13 @@
 if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python_EXECUTABLE /usr/bin/python3)  # not a python3 found first on PATH
 endif()
-find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(Python 3.9 COMPONENTS Interpreter Development.Module)
 set(PYBIND11_FINDPYTHON ON)
-find_package(pybind11 2.6 CONFIG REQUIRED)
+find_package(pybind11 2.6 CONFIG QUIET)
+if(NOT Python_FOUND OR NOT pybind11_FOUND)
+  message(FATAL_ERROR "The Python module needs python3-dev and pybind11-dev (apt-get install python3-dev "
+                      "pybind11-dev python3-numpy); or configure with -DSTARSIM_BUILD_PYTHON=OFF to leave it out")
+endif()
 
 pybind11_add_module(pystarsim_core MODULE
   src/module.cpp src/convert.cpp src/bind_scenario.cpp src/bind_optics.cpp src/bind_render.cpp

@@ -165,7 +165,7 @@ set_tests_properties("cli: truth.csv loads with astropy's default reader" PROPER
 # The Python module (pytest, python3-pytest): one ctest entry per file, on this
 # build's module and command line.
 if(TARGET pystarsim_core)
-  foreach(_t scenario render models experiments runtime)
+  foreach(_t api scenario render models experiments runtime)
     add_test(NAME "python: test_${_t}"
              COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${_t}.py)
     set_tests_properties("python: test_${_t}" PROPERTIES TIMEOUT 900

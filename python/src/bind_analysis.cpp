@@ -115,7 +115,7 @@ void bind_analysis(py::module_& m) {
       .def_readonly("sigma_x", &an::Centroid::sigma_x, "1-sigma uncertainty of x from the noise model, px.")
       .def_readonly("sigma_y", &an::Centroid::sigma_y, "1-sigma uncertainty of y, px.")
       .def_readonly("npix", &an::Centroid::npix, "Pixels that entered the estimate.")
-      .def_readonly("iterations", &an::Centroid::iterations)
+      .def_readonly("iterations", &an::Centroid::iterations, "Iterations done (iterative methods).")
       .def_readonly("flags", &an::Centroid::flags, "Error bits in the low byte, warnings above (describe()).")
       .def_property_readonly("ok", &an::Centroid::ok, "No error flag.")
       .def_property_readonly("roi", [](const an::Centroid& c) { return py::make_tuple(c.roi.x0, c.roi.y0, c.roi.width, c.roi.height); },
@@ -144,7 +144,7 @@ pystarsim.ParamError naming the key. Immutable and thread-safe.)doc")
       .def_static(
           "from_json", [](const py::handle& j) { return make_centroider(json_arg(j, "<centroider>")); }, py::arg("json"),
           "From the JSON form (text or dict), e.g. a compensation model's 'centroider' field.")
-      .def_property_readonly("method", [](const PyCentroider& c) { return an::method_name(c.params); })
+      .def_property_readonly("method", [](const PyCentroider& c) { return an::method_name(c.params); }, "The method name.")
       .def_property_readonly("params", [](const PyCentroider& c) { return from_json(an::to_json(c.params)); },
                              "Every parameter, defaults included, as the JSON form.")
       .def(
@@ -277,21 +277,21 @@ One micro-step run along one axis, analysed (Eq. 6-8 of Hu 2017): positions
 x_i, sub-pixel coordinates UX_i = x_i - floor(x_i), steps dx_i = x_{i+1} - x_i
 and pixel-frequency errors DX_i = dx_i - mean(dx). Step i is paired with the
 UX of its start (step_ux). Built by analyse().)doc")
-      .def_property_readonly("axis", [](const an::AxisSeries& s) { return an::axis_name(s.axis); })
-      .def_property_readonly("x", [](const an::AxisSeries& s) { return to_array(s.x); })
-      .def_property_readonly("ux", [](const an::AxisSeries& s) { return to_array(s.ux); })
+      .def_property_readonly("axis", [](const an::AxisSeries& s) { return an::axis_name(s.axis); }, "x or y.")
+      .def_property_readonly("x", [](const an::AxisSeries& s) { return to_array(s.x); }, "Positions x_0..x_n, px.")
+      .def_property_readonly("ux", [](const an::AxisSeries& s) { return to_array(s.ux); }, "Sub-pixel coordinates UX_i = x_i - floor(x_i) (Eq. 8), n+1 values.")
       .def_property_readonly("step_ux", [](const an::AxisSeries& s) {
             return to_array(std::vector<double>(s.ux.begin(), s.ux.begin() + std::ptrdiff_t(s.dx.size())));
           }, "UX of each step's start (the seed's abscissa for DX).")
-      .def_property_readonly("dx", [](const an::AxisSeries& s) { return to_array(s.dx); })
-      .def_property_readonly("DX", [](const an::AxisSeries& s) { return to_array(s.DX); })
+      .def_property_readonly("dx", [](const an::AxisSeries& s) { return to_array(s.dx); }, "Steps dx_i = x_{i+1} - x_i (Eq. 6), px.")
+      .def_property_readonly("DX", [](const an::AxisSeries& s) { return to_array(s.DX); }, "Pixel-frequency errors DX_i = dx_i - mean(dx) (Eq. 7), px.")
       .def_readonly("mean_dx", &an::AxisSeries::mean_dx, "The measured step, px.")
-      .def_property_readonly("truth", [](const an::AxisSeries& s) { return array_or_none(s.truth); })
+      .def_property_readonly("truth", [](const an::AxisSeries& s) { return array_or_none(s.truth); }, "True positions, or None.")
       .def_property_readonly("error", [](const an::AxisSeries& s) { return array_or_none(s.error); },
                              "x - truth, or None.")
-      .def_property_readonly("std_error", [](const an::AxisSeries& s) { return array_or_none(s.std_error); })
-      .def_property_readonly("across", [](const an::AxisSeries& s) { return array_or_none(s.across); })
-      .def_property_readonly("uv", [](const an::AxisSeries& s) { return array_or_none(s.uv); })
+      .def_property_readonly("std_error", [](const an::AxisSeries& s) { return array_or_none(s.std_error); }, "Standard errors of the positions, or None.")
+      .def_property_readonly("across", [](const an::AxisSeries& s) { return array_or_none(s.across); }, "The other coordinate of each centroid, or None.")
+      .def_property_readonly("uv", [](const an::AxisSeries& s) { return array_or_none(s.uv); }, "Sub-pixel coordinates of `across`, or None.")
       .def("__len__", [](const an::AxisSeries& s) { return s.positions(); })
       .def("__repr__", [](const an::AxisSeries& s) {
         return "Series(axis=" + std::string(an::axis_name(s.axis)) + ", positions=" + std::to_string(s.positions()) + ")";
@@ -321,10 +321,10 @@ A fitted pixel-frequency error model. Step domain: evaluate(u) predicts DX of a
 step starting at sub-pixel u (the seed's Eq. 10). Position domain:
 evaluate(u, v) is the bias of a centroid at measured sub-pixel (u, v) and
 correct() removes it. Immutable; JSON round trips are bit-identical.)doc")
-      .def_property_readonly("method", &an::CompensationModel::method)
-      .def_property_readonly("domain", [](const an::CompensationModel& c) { return an::domain_name(c.domain()); })
-      .def_property_readonly("axis", [](const an::CompensationModel& c) { return an::axis_name(c.axis()); })
-      .def_property_readonly("uses_across", &an::CompensationModel::uses_across)
+      .def_property_readonly("method", &an::CompensationModel::method, "polynomial, sine, fourier, integrated or fourier2d.")
+      .def_property_readonly("domain", [](const an::CompensationModel& c) { return an::domain_name(c.domain()); }, "step or position.")
+      .def_property_readonly("axis", [](const an::CompensationModel& c) { return an::axis_name(c.axis()); }, "x or y.")
+      .def_property_readonly("uses_across", &an::CompensationModel::uses_across, "Whether evaluate() depends on v (2-D models).")
       .def_property_readonly("stats", [](const an::CompensationModel& c) { return from_json(an::to_json(c)["stats"]); },
                              "Fit statistics: points, coefficients, runs, rank, rms_residual, condition, u range, step_px.")
       .def_property_readonly("parameters", [](const an::CompensationModel& c) { return from_json(c.parameters_json()); },
@@ -363,8 +363,8 @@ correct() removes it. Immutable; JSON round trips are bit-identical.)doc")
              return s;
            }),
            py::arg("x") = nullptr, py::arg("y") = nullptr)
-      .def_property_readonly("x", [](const an::CorrectionSet& s) { return hold(s.x); })
-      .def_property_readonly("y", [](const an::CorrectionSet& s) { return hold(s.y); })
+      .def_property_readonly("x", [](const an::CorrectionSet& s) { return hold(s.x); }, "The x-axis position model, or None.")
+      .def_property_readonly("y", [](const an::CorrectionSet& s) { return hold(s.y); }, "The y-axis position model, or None.")
       .def_static(
           "load", [](const std::string& path) { return an::correction_set_from_json(an::load_json_file(path)).set; },
           py::arg("path"), "A correction set JSON, or a single position model's (it corrects its own axis).")

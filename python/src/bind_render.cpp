@@ -248,10 +248,10 @@ copy); the GIL is released while they render.)doc")
                              "One line per star that is not fully rendered.")
       .def_property_readonly("detector", [](const PyScene& s) {
             return std::make_shared<starsim::detector::Detector>(s.scene->detector());
-          })
+          }, "The scene's detector chain.")
       .def_property_readonly("shape", [](const PyScene& s) { return py::make_tuple(s.scene->frame().height, s.scene->frame().width); },
                              "(rows, columns) of the frame.")
-      .def_property_readonly("exposure_s", [](const PyScene& s) { return s.scene->exposure_s(); })
+      .def_property_readonly("exposure_s", [](const PyScene& s) { return s.scene->exposure_s(); }, "scene.exposure_s, s.")
       .def_property_readonly("seed", [](const PyScene& s) { return s.scenario.seed; }, "scene.seed.")
       .def_property_readonly("frames", [](const PyScene& s) { return s.scenario.frames; }, "scene.frames.")
       .def_property_readonly("noise_model", [](const PyScene& s) { return noise_model(s.scene->detector()); },

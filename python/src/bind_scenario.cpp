@@ -129,6 +129,9 @@ Scenarios are immutable; with_set() returns a new one.)doc")
             Source s;
             s.origin = Source::Origin::Text;
             s.text = starsim::scene::to_toml_text(to_toml_table(d, name));
+            // to_toml_text's first line speaks of --set overrides: say where this text came from.
+            if (s.text.rfind("#", 0) == 0) s.text.erase(0, s.text.find('\n') + 1);
+            s.text = "# a scenario from a Python dict (pystarsim.Scenario.from_dict)\n" + s.text;
             s.name = name;
             s.base_dir = base_dir;
             return s;
@@ -147,7 +150,7 @@ Scenarios are immutable; with_set() returns a new one.)doc")
            "--set KEY=VALUE, unset=['microstep.electrons'] as --unset KEY (unsets apply first).")
       .def_property_readonly("text", [](const Source& s) { return s.text; }, "The TOML text (before overrides).")
       .def_property_readonly("name", [](const Source& s) { return s.name; }, "The file name used in messages.")
-      .def_property_readonly("base_dir", [](const Source& s) { return s.base_dir; })
+      .def_property_readonly("base_dir", [](const Source& s) { return s.base_dir; }, "Where relative paths in the scenario resolve.")
       .def_property_readonly("overrides", [](const Source& s) {
             py::list l;
             for (const auto& o : s.overrides) l.append(o.origin());

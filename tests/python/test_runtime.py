@@ -18,34 +18,37 @@ from conftest import folder_files
 BIG = ps.Scenario.default().with_set({"camera.width_px": 2048, "camera.height_px": 2048})
 
 
-def test_the_gil_is_released_while_cpp_renders():
-    # A Python thread keeps running while another thread is inside a long
-    # C++ call: the longest pause it sees stays far below the call's length.
-    scene = ps.Scene(BIG)
-    t0 = time.perf_counter()
-    scene.render(threads=1)
-    one = time.perf_counter() - t0
-    calls = max(2, int(1.0 / one) + 1)  # about a second of C++ work
+def ticks_while(target):
+    """Runs target in a thread; the times at which this thread's pure-Python loop ticked meanwhile."""
+    t = threading.Thread(target=target)
+    ticks = []
+    t.start()
+    while t.is_alive():
+        ticks.append(time.perf_counter())  # each tick needs the GIL
+    t.join()
+    return np.array(ticks)
 
-    done = threading.Event()
+
+def test_the_gil_is_released_while_cpp_renders():
+    # A Python loop keeps its pace while another thread is inside long C++
+    # calls. Were the GIL held, it would tick only at the calls' edges and
+    # when the interpreter hands the GIL over between bytecodes (a C call that
+    # holds it, such as sorting a list of 2e6 floats, lets 0.3% of the ticks through).
+    scene = ps.Scene(BIG)
+    rate = len(ticks_while(lambda: time.sleep(0.3))) / 0.3  # the loop's pace beside a sleeping thread
+    calls = []
 
     def work():
-        for f in range(calls):
+        for f in range(6):
+            t0 = time.perf_counter()
             scene.render(frame=f, threads=1)
-        done.set()
+            calls.append((t0, time.perf_counter()))
 
-    t = threading.Thread(target=work)
-    t.start()
-    gaps, last, n = [], time.perf_counter(), 0
-    while not done.is_set():
-        n += 1  # pure Python: needs the GIL
-        now = time.perf_counter()
-        gaps.append(now - last)
-        last = now
-    t.join()
-    total = calls * one
-    # Holding the GIL for a render would stall this loop for about `one` s at a time.
-    assert n > 1000 and max(gaps) < max(0.5 * one, 0.02) + 0.05, (max(gaps), one, total)
+    ticks = ticks_while(work)
+    inside = sum(int(((ticks > a) & (ticks < b)).sum()) for a, b in calls)
+    busy = sum(b - a for a, b in calls)
+    # about 100% here (0.4% for a C call holding the GIL); a loaded 2-core machine shares the core: >= 10%
+    assert inside > 0.1 * rate * busy, (inside, rate * busy)
 
 
 def _render_in_child(args):
@@ -78,7 +81,7 @@ def test_ctrl_c_stops_a_run_and_removes_its_partial_output(tmp_path):
     # with KeyboardInterrupt within seconds, and no folder is left.
     code = r"""
 import sys, time, pystarsim as ps
-long = ps.Scenario.default("microstep").with_set({"microstep.frames_per_position": 400})
+long = ps.Scenario.default("microstep").with_set({"microstep.frames_per_position": 2000})
 t = time.perf_counter()
 try:
     ps.run("microstep", long, out=sys.argv[1], progress=False)
@@ -114,7 +117,7 @@ def test_long_runs_show_progress_with_an_eta_on_a_terminal_only(tmp_path):
     import pty
     code = r"""
 import pystarsim as ps
-ps.run("microstep", ps.Scenario.default("microstep").with_set({"microstep.frames_per_position": 20}))
+ps.run("microstep", ps.Scenario.default("microstep").with_set({"microstep.frames_per_position": 100}))  # a few seconds
 """
     # stderr a pseudo-terminal: progress lines with a rate and an ETA
     master, slave = pty.openpty()

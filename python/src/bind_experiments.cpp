@@ -305,8 +305,7 @@ void bind_experiments(py::module_& m) {
           tmp.emplace();
           dir = (tmp->path / "run").string();
         } else {
-          dir = py::str(out).cast<std::string>();  // str or os.PathLike through str()
-          if (py::hasattr(out, "__fspath__")) dir = out.attr("__fspath__")().cast<std::string>();
+          dir = out.cast<std::string>();  // run() passes os.fspath(out)
         }
         CallReport report(command, progress);
         std::string summary;

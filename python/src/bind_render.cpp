@@ -8,7 +8,8 @@
 
 #include "convert.h"
 #include "scenario_source.h"
-#include "starsim/analysis/centroid.h"
+#include "starsim/analysis/centroid_factory.h"
+#include "starsim/experiments/microstep_scenario.h"
 #include "starsim/render/scene.h"
 
 namespace pystarsim {
@@ -42,16 +43,21 @@ std::uint64_t seed_of(const PyScene& s, const py::handle& seed) {
   return std::uint64_t(v);
 }
 
-// The camera's noise in DN for the centroiders (NoiseModel of analysis/centroid.h).
-py::dict noise_model(const starsim::detector::Detector& d) {
-  const auto& p = d.params();
-  py::dict n;
-  n["gain_dn_per_e"] = 1.0 / p.adc.gain_e_per_dn;
-  n["offset_dn"] = p.adc.bias_dn;
-  n["read_noise_dn"] = p.noise.read_noise_e / p.adc.gain_e_per_dn;
-  n["quantization_dn2"] = 1.0 / 12.0;
-  n["saturation_dn"] = d.saturation_dn();
-  return n;
+// The camera's noise in DN for the centroiders, as the centroider JSON form's "noise".
+py::object noise_model(const starsim::detector::Detector& d) {
+  return from_json(starsim::analysis::to_json(starsim::experiments::dn_noise_model(d.params())));
+}
+
+// A detector-chain call on an array of expected electrons (GIL released), its image to numpy.
+template <class F>
+auto on_electrons(const py::handle& expected_e, std::pair<int, int> origin, const F& f) {
+  const auto e = to_image_d(expected_e, origin.first, origin.second, "expected_e");
+  decltype(f(e)) out;
+  {
+    py::gil_scoped_release nogil;
+    out = f(e);
+  }
+  return to_array(std::move(out));
 }
 
 PyScene with_stars(const PyScene& s, const py::handle& x, const py::handle& y, const py::handle& electrons) {
@@ -95,13 +101,7 @@ a window gives the same values as the full frame.)doc")
           "expose",
           [](const starsim::detector::Detector& d, const py::handle& expected_e, double exposure_s,
              std::uint64_t seed, std::uint32_t frame, std::pair<int, int> origin) {
-            auto e = to_image_d(expected_e, origin.first, origin.second, "expected_e");
-            starsim::ImageF out;
-            {
-              py::gil_scoped_release nogil;
-              out = d.expose(e, exposure_s, seed, frame);
-            }
-            return to_array(std::move(out));
+            return on_electrons(expected_e, origin, [&](const starsim::ImageD& e) { return d.expose(e, exposure_s, seed, frame); });
           },
           py::arg("expected_e"), py::arg("exposure_s"), py::arg("seed") = 1, py::arg("frame") = 0,
           py::arg("origin") = std::pair<int, int>{0, 0},
@@ -111,13 +111,7 @@ a window gives the same values as the full frame.)doc")
           "mean_electrons",
           [](const starsim::detector::Detector& d, const py::handle& expected_e, double exposure_s,
              std::uint64_t seed, std::pair<int, int> origin) {
-            auto e = to_image_d(expected_e, origin.first, origin.second, "expected_e");
-            starsim::ImageD out;
-            {
-              py::gil_scoped_release nogil;
-              out = d.mean_electrons(e, exposure_s, seed);
-            }
-            return to_array(std::move(out));
+            return on_electrons(expected_e, origin, [&](const starsim::ImageD& e) { return d.mean_electrons(e, exposure_s, seed); });
           },
           py::arg("expected_e"), py::arg("exposure_s"), py::arg("seed") = 1, py::arg("origin") = std::pair<int, int>{0, 0},
           "Noise-free electrons: PRNU, dark current and the full well, no noise.")
@@ -125,13 +119,7 @@ a window gives the same values as the full frame.)doc")
           "noise_free_dn",
           [](const starsim::detector::Detector& d, const py::handle& expected_e, double exposure_s,
              std::uint64_t seed, std::pair<int, int> origin) {
-            auto e = to_image_d(expected_e, origin.first, origin.second, "expected_e");
-            starsim::ImageF out;
-            {
-              py::gil_scoped_release nogil;
-              out = d.noise_free_dn(e, exposure_s, seed);
-            }
-            return to_array(std::move(out));
+            return on_electrons(expected_e, origin, [&](const starsim::ImageD& e) { return d.noise_free_dn(e, exposure_s, seed); });
           },
           py::arg("expected_e"), py::arg("exposure_s"), py::arg("seed") = 1, py::arg("origin") = std::pair<int, int>{0, 0},
           "The noise-free DN frame: mean_electrons then the ADC.")

@@ -196,11 +196,7 @@ analysis::NoiseModel noise_model(const MicrostepScenario& s) {
     n.quantization_dn2 = 1e-12;
     n.saturation_dn = d.full_well.full_well_e;
   } else {
-    n.gain_dn_per_e = 1.0 / d.adc.gain_e_per_dn;
-    n.offset_dn = d.adc.bias_dn;
-    n.read_noise_dn = d.noise.read_noise_e / d.adc.gain_e_per_dn;
-    n.quantization_dn2 = 1.0 / 12.0;
-    n.saturation_dn = detector::Detector(d).saturation_dn();
+    n = dn_noise_model(d);
   }
   return n;
 }
@@ -442,6 +438,16 @@ MicrostepScenario load_microstep_scenario(const std::string& path, const std::ve
   const std::filesystem::path p(path);
   return parse_microstep_scenario(scene::read_scenario_text(path), path,
                                   p.has_parent_path() ? p.parent_path().string() : ".", overrides);
+}
+
+analysis::NoiseModel dn_noise_model(const detector::DetectorParams& d) {
+  analysis::NoiseModel n;
+  n.gain_dn_per_e = 1.0 / d.adc.gain_e_per_dn;
+  n.offset_dn = d.adc.bias_dn;
+  n.read_noise_dn = d.noise.read_noise_e / d.adc.gain_e_per_dn;
+  n.quantization_dn2 = 1.0 / 12.0;
+  n.saturation_dn = detector::Detector(d).saturation_dn();
+  return n;
 }
 
 }  // namespace starsim::experiments

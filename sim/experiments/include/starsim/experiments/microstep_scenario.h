@@ -190,4 +190,9 @@ struct RunAxes {
 };
 RunAxes run_axes(const RunSpec& r);
 
+// The per-pixel noise in DN of a camera with these detector parameters
+// (the centroiders' NoiseModel): gain 1/K e-, offset the bias, read noise in
+// DN, ADC quantisation 1/12 DN^2, saturation at the detector's saturation_dn().
+analysis::NoiseModel dn_noise_model(const detector::DetectorParams& d);
+
 }  // namespace starsim::experiments

@@ -39,6 +39,15 @@ foreach(_t kill lock signals reproducible progress write-error force)
   set_tests_properties("cli: output folders: ${_t}" PROPERTIES TIMEOUT 900)
 endforeach()
 
+# Hardening II (issue 23): a failing task never crashes a study, outputs never
+# replace inputs, run folders record how to reproduce them, long names, readers.
+foreach(_t task_fault inputs record names readers)
+  add_test(NAME "cli: hardening: ${_t}"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/hardening_checks.py $<TARGET_FILE:starsim_cli>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli-work/hardening-${_t} ${_t})
+  set_tests_properties("cli: hardening: ${_t}" PROPERTIES TIMEOUT 900)
+endforeach()
+
 # `starsim sweep`: reproducible folders, SIGKILL + --resume, SIGINT, every
 # built-in study, progress.
 foreach(_t reproducible resume interrupt studies progress)
@@ -165,7 +174,7 @@ set_tests_properties("cli: truth.csv loads with astropy's default reader" PROPER
 # The Python module (pytest, python3-pytest): one ctest entry per file, on this
 # build's module and command line.
 if(TARGET pystarsim_core)
-  foreach(_t api scenario render models experiments runtime)
+  foreach(_t api scenario render models experiments runtime hardening)
     add_test(NAME "python: test_${_t}"
              COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${_t}.py)
     set_tests_properties("python: test_${_t}" PROPERTIES TIMEOUT 900

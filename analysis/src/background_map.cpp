@@ -1,8 +1,6 @@
 // Background and noise maps on a mesh (background_map.h).
 #include "starsim/analysis/background_map.h"
 
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <cstdint>
 #include <cmath>
@@ -10,6 +8,7 @@
 #include <stdexcept>
 
 #include "starsim/core/error.h"
+#include "starsim/core/parallel.h"
 
 namespace starsim::analysis {
 
@@ -229,7 +228,7 @@ BackgroundMap estimate_background_mesh(const ImageF& img, const BackgroundMapPar
   const int nx = out.nx, ny = out.ny;
   std::vector<BoxEstimate> est(std::size_t(nx) * std::size_t(ny));
   std::vector<std::size_t> nonfinite(est.size(), 0);
-  tbb::parallel_for(0, nx * ny, [&](int k) {
+  starsim::parallel_for(0, nx * ny, [&](int k) {
     const int bx = k % nx, by = k / nx;
     const int x0 = bx * B, y0 = by * B, w = std::min(B, W - x0), h = std::min(B, H - y0);
     BoxSample b;
@@ -406,7 +405,7 @@ BackgroundMap estimate_background_map(const ImageF& img, const BackgroundMapPara
   BackgroundMap out = estimate_background_mesh(img, p);
   out.level = ImageF(img.window());
   out.rms = ImageF(img.window());
-  tbb::parallel_for(0, img.height(), [&](int y) { background_row(out, y, 0, img.width(), out.level.row(y), out.rms.row(y)); });
+  starsim::parallel_for(0, img.height(), [&](int y) { background_row(out, y, 0, img.width(), out.level.row(y), out.rms.row(y)); });
   return out;
 }
 

@@ -7,6 +7,7 @@
 #include "starsim/analysis/compensation_series.h"
 #include "starsim/core/error.h"
 #include "starsim/core/limits.h"
+#include "starsim/core/run_inputs.h"
 
 #include <cmath>
 #include <fstream>
@@ -259,7 +260,9 @@ void save_json_file(const std::string& path, const json& j) {
 }
 
 json load_json_file(const std::string& path) {
-  return parse_json_text(read_text_file(path, kMaxJsonBytes, "model JSON"), path);
+  std::string text = read_text_file(path, kMaxJsonBytes, "model JSON");
+  note_input(path);
+  return parse_json_text(text, path);
 }
 
 json parse_json_text(std::string_view text, const std::string& path) {

@@ -2,7 +2,6 @@
 #include "starsim/analysis/extract.h"
 
 #include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -11,6 +10,7 @@
 #include <type_traits>
 
 #include "starsim/core/error.h"
+#include "starsim/core/parallel.h"
 
 namespace starsim::analysis {
 
@@ -29,7 +29,7 @@ void ExtractParams::validate() const {
   require(roi_margin_px >= 0 && roi_margin_px <= 64, "roi_margin_px", "must be in 0..64");
   require(std::isnan(gain_e_per_dn) || (std::isfinite(gain_e_per_dn) && gain_e_per_dn > 0.0), "gain_e_per_dn",
           "must be > 0 (or NaN = unknown)");
-  require(!std::isnan(saturation_dn), "saturation_dn", "must not be NaN");
+  require(!std::isnan(saturation_dn) && saturation_dn > 0.0, "saturation_dn", "must be > 0 DN (inf = none)");
   make_centroider(centroider);  // validates the method's own parameters
 }
 
@@ -137,7 +137,7 @@ Extraction extract(const ImageF& img, const ExtractParams& p) {
   const bool fixed = p.threshold_mode == ThresholdMode::Fixed;
   const double k = p.k_sigma, t_fixed = p.threshold_dn;
   std::vector<RowRuns> rows(static_cast<std::size_t>(H));
-  tbb::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& range) {
+  starsim::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& range) {
     std::vector<float> vert(std::size_t(W + 2 * r)), conv(static_cast<std::size_t>(W)),
         lev(static_cast<std::size_t>(W)), rms(static_cast<std::size_t>(W));
     for (int y = range.begin(); y < range.end(); ++y) {
@@ -253,7 +253,7 @@ Extraction extract(const ImageF& img, const ExtractParams& p) {
   DeblendParams dp = p.deblend;
   dp.min_area_px = std::min(p.min_area_px, 3);  // SExtractor's branches: min(DETECT_MINAREA, 3) px
   std::vector<std::vector<Pending>> per_blob(accepted.size());
-  tbb::parallel_for(std::size_t(0), accepted.size(), [&](std::size_t a) {
+  starsim::parallel_for(std::size_t(0), accepted.size(), [&](std::size_t a) {
     std::vector<Pix> pix;
     for (const auto& [y, c] : blob_runs[accepted[a]]) {
       const RowRuns& rr = rows[std::size_t(y)];
@@ -297,7 +297,7 @@ Extraction extract(const ImageF& img, const ExtractParams& p) {
 
   const double gain_dn_per_e = std::isnan(p.gain_e_per_dn) ? 0.0 : 1.0 / p.gain_e_per_dn;
   std::vector<Source> srcs(pending.size());
-  tbb::parallel_for(std::size_t(0), pending.size(), [&](std::size_t s) {
+  starsim::parallel_for(std::size_t(0), pending.size(), [&](std::size_t s) {
     // Isophotal measurements.
     Source& o = srcs[s];
     const auto& pix = pending[s].pixels;

@@ -5,11 +5,11 @@
 // the CPU has it, same bits as the scalar code) and the few flagged pixels
 // one by one. Blooming, which couples the pixels of a column, splits the
 // chain in three passes over the window.
+#include "starsim/core/parallel.h"
 #include "starsim/detector/detector.h"
 
 #include <immintrin.h>
 #include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -251,7 +251,7 @@ void for_rows(int h, std::size_t pixels, const Body& body) {
     body(0, h);
     return;
   }
-  tbb::parallel_for(tbb::blocked_range<int>(0, h),
+  starsim::parallel_for(tbb::blocked_range<int>(0, h),
                     [&](const tbb::blocked_range<int>& r) { body(r.begin(), r.end()); });
 }
 
@@ -280,7 +280,7 @@ void run_rows(bool shot, bool read, const Chain& c, const ImageD& in, ImageF* dn
 
 void bloom_image(ImageD& q, double full_well, bool integer_split) {
   const int w = q.width(), h = q.height();
-  tbb::parallel_for(tbb::blocked_range<int>(0, w, 16), [&](const tbb::blocked_range<int>& r) {
+  starsim::parallel_for(tbb::blocked_range<int>(0, w, 16), [&](const tbb::blocked_range<int>& r) {
     std::vector<int> work(2 * std::size_t(h + 2));
     for (int x = r.begin(); x != r.end(); ++x)
       bloom_column(q.data() + x, w, h, full_well, integer_split, work.data());
@@ -364,7 +364,7 @@ FixedPattern Detector::fixed_pattern(std::uint64_t seed, const Window& window) c
   if (prnu) fp.gain = ImageF(window, 1.0f);
   if (dark_map) fp.dark_e_per_s = ImageF(window, 0.0f);
   if (!prnu && !dark_map) return fp;
-  tbb::parallel_for(tbb::blocked_range<int>(0, window.height), [&](const tbb::blocked_range<int>& r) {
+  starsim::parallel_for(tbb::blocked_range<int>(0, window.height), [&](const tbb::blocked_range<int>& r) {
     for (int y = r.begin(); y != r.end(); ++y) {
       for (int x = 0; x < window.width; x += kSeg) {
         const int n = std::min(kSeg, window.width - x);

@@ -17,9 +17,11 @@
 #include "scenario_source.h"
 #include "starsim/analysis/compensation_json.h"
 #include "starsim/core/error.h"
+#include "starsim/core/run_inputs.h"
 #include "starsim/experiments/microstep_report.h"
 #include "starsim/io/csv.h"
 #include "starsim/io/frames.h"
+#include "starsim/io/output_dir.h"
 #include "starsim/render/render_job.h"
 #include "starsim/study/sweep_run.h"
 
@@ -157,46 +159,56 @@ struct TempDir {
   }
 };
 
-std::optional<std::uint64_t> seed_arg(const py::handle& seed) {
-  if (seed.is_none()) return std::nullopt;
-  const long long v = seed.cast<long long>();
-  if (v < 0) throw py::value_error("seed: must be 0..2^63-1");
-  return std::uint64_t(v);
-}
-
-std::vector<std::string> formats_arg(const py::handle& f) {
-  std::vector<std::string> out;
-  if (f.is_none()) return out;
-  if (py::isinstance<py::str>(f)) {
-    std::string s = f.cast<std::string>(), cur;
-    for (char c : s + ",") {
-      if (c == ',') {
-        out.push_back(cur);
-        cur.clear();
-      } else {
-        cur += c;
-      }
+// A keyword's value as the command line's text for it: ints as decimals
+// (any size: the loader refuses what is out of range, as for --seed), strings
+// as given, a list or tuple of strings comma-joined (--format a,b).
+std::string option_text(const std::string& name, const py::handle& v) {
+  if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "true" : "false";
+  if (py::isinstance<py::int_>(v) || py::isinstance<py::float_>(v)) return py::str(py::repr(v)).cast<std::string>();
+  if (py::isinstance<py::str>(v)) return v.cast<std::string>();
+  if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
+    std::string out;
+    for (const py::handle& e : v) {
+      if (!py::isinstance<py::str>(e)) throw py::type_error(name + ": a list of strings is expected");
+      out += (out.empty() ? "" : ",") + e.cast<std::string>();
     }
     return out;
   }
-  for (const py::handle& e : f) out.push_back(py::str(e).cast<std::string>());
-  return out;
+  throw py::type_error(name + ": expected an int, a str or a list of str, not " +
+                       py::str(py::type::of(v).attr("__name__")).cast<std::string>());
 }
 
-// The options the frame jobs (render, starmap) share: --frames, --seed, --format.
-template <class Options, class Get>
-void frame_job_options(Options& o, const std::string& out_dir, bool force, const starsim::Monitor& monitor,
-                       const Get& opt) {
-  o.out_dir = out_dir;
-  if (!opt("frames").is_none()) o.frames = opt("frames").template cast<int>();
-  o.seed = seed_arg(opt("seed"));
-  o.formats = formats_arg(opt("formats"));
-  o.force = force;
-  o.monitor = monitor;
+// The command's key options (scene::key_options(): frames, seed, formats,
+// attitudes) given as keywords -> overrides of their keys, as the command
+// line makes them, appended to the source; their command-line form is added
+// to `line` (the recorded command line).
+void add_key_options(const std::string& command, Source& src, const py::dict& opts, std::vector<std::string>& line) {
+  for (const auto& o : starsim::scene::key_options()) {
+    if (command != o.command) continue;
+    const std::string kw = std::string(o.name) == "format" ? "formats" : o.name;  // Python's plural
+    if (!opts.contains(kw.c_str()) || opts[kw.c_str()].is_none()) continue;
+    const std::string text = option_text(kw, opts[kw.c_str()]);
+    src.overrides.push_back(starsim::scene::key_option_override(o, text, kw + "=" + text));
+    line.insert(line.end(), {std::string("--") + o.name, text});
+  }
+}
+
+// The command line equivalent to this call (io::set_recorded_command_line):
+// what `starsim COMMAND ...` records, so both folders are byte-identical.
+std::vector<std::string> equivalent_command_line(const std::string& command, const Source& src) {
+  std::vector<std::string> line{"starsim", command};
+  if (src.origin == Source::Origin::File) line.push_back(src.path);
+  else if (src.origin == Source::Origin::Text) line.push_back(src.name);
+  for (const auto& o : src.overrides) {
+    if (!o.label.empty()) continue;  // key options: added by add_key_options
+    line.push_back(o.unset ? "--unset" : "--set");
+    line.push_back(o.unset ? o.key : o.key + "=" + o.value);
+  }
+  return line;
 }
 
 // Runs `command` into `out_dir` (GIL released); returns the driver's summary.
-std::string run_into(const std::string& command, const Source& src, const std::string& out_dir, bool force,
+std::string run_into(const std::string& command, Source src, const std::string& out_dir, bool force,
                      const starsim::Monitor& monitor, const py::dict& opts) {
   auto opt = [&](const char* k) -> py::object { return opts.contains(k) ? py::object(opts[k]) : py::none(); };
   auto check_only = [&](std::initializer_list<const char*> allowed) {
@@ -207,10 +219,18 @@ std::string run_into(const std::string& command, const Source& src, const std::s
         throw py::type_error("run('" + command + "'): unexpected option '" + key + "'");
     }
   };
+  std::vector<std::string> line = equivalent_command_line(command, src);
+  add_key_options(command, src, opts, line);
+  if (command == "microstep" && !opt("frames_format").is_none())
+    line.insert(line.end(), {"--frames", option_text("frames_format", opt("frames_format"))});
+  starsim::io::set_recorded_command_line(line);
+  const starsim::InputScope inputs;  // this run's inputs: no output may replace one
   if (command == "render") {
     check_only({"frames", "seed", "formats"});
     starsim::render::RenderOptions o;
-    frame_job_options(o, out_dir, force, monitor, opt);
+    o.out_dir = out_dir;
+    o.force = force;
+    o.monitor = monitor;
     const auto s = load_render(src);
     py::gil_scoped_release nogil;
     return starsim::render::run_render(s, o);
@@ -239,7 +259,9 @@ std::string run_into(const std::string& command, const Source& src, const std::s
   if (command == "starmap") {
     check_only({"frames", "seed", "formats"});
     starsim::starmap::StarmapOptions o;
-    frame_job_options(o, out_dir, force, monitor, opt);
+    o.out_dir = out_dir;
+    o.force = force;
+    o.monitor = monitor;
     const auto s = load_starmap(src);
     py::gil_scoped_release nogil;
     return starsim::starmap::run_starmap(s, o);
@@ -248,8 +270,6 @@ std::string run_into(const std::string& command, const Source& src, const std::s
     check_only({"attitudes", "seed"});
     starsim::attitude::AttitudeMcOptions o;
     o.out_dir = out_dir;
-    if (!opt("attitudes").is_none()) o.attitudes = opt("attitudes").cast<int>();
-    o.seed = seed_arg(opt("seed"));
     o.force = force;
     o.monitor = monitor;
     const auto s = load_attitude(src);
@@ -283,6 +303,15 @@ std::string run_into(const std::string& command, const Source& src, const std::s
 }  // namespace
 
 void bind_experiments(py::module_& m) {
+  m.def(
+      "_key_options",
+      [] {
+        py::list l;
+        for (const auto& o : starsim::scene::key_options())
+          l.append(py::make_tuple(o.command, std::string(o.name) == "format" ? "formats" : o.name, o.name, o.key));
+        return l;
+      },
+      "(command, keyword, CLI option without --, scenario key) of every option that sets a scenario key.");
   m.def(
       "_run",
       [](const std::string& command, const py::object& scenario, const py::object& out, bool force,

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "starsim/core/error.h"
+#include "starsim/core/limits.h"
 
 namespace pystarsim {
 
@@ -55,9 +56,21 @@ std::optional<std::vector<double>> to_optional_vector(const py::handle& h, const
 namespace {
 std::string type_name(const py::handle& v) { return py::str(py::type::of(v).attr("__name__")); }
 
-std::unique_ptr<toml::node> to_toml_node(const py::handle& v, const std::string& source, const std::string& path);
+std::unique_ptr<toml::node> to_toml_node(const py::handle& v, const std::string& source, const std::string& path,
+                                         int depth = 0);
 
-toml::table table_of(const py::handle& d, const std::string& source, const std::string& path) {
+// Dicts and lists nested deeper than this are refused (a dict that holds
+// itself would recurse forever); a scenario nests 4 levels, TOML stops at 256.
+constexpr int kMaxDictDepth = 64;
+void check_depth(int depth, const std::string& source, const std::string& path) {
+  if (depth > kMaxDictDepth)
+    throw starsim::InputError(source + ": key '" + path.substr(0, 80) + (path.size() > 80 ? "...'" : "'") +
+                              ": nested deeper than " + std::to_string(kMaxDictDepth) +
+                              " levels (a dict or list that contains itself?)");
+}
+
+toml::table table_of(const py::handle& d, const std::string& source, const std::string& path, int depth = 0) {
+  check_depth(depth, source, path);
   if (!py::isinstance<py::dict>(d))
     throw starsim::InputError(source + (path.empty() ? "" : ": key '" + path + "'") + ": expected a dict, got " +
                               type_name(d));
@@ -66,12 +79,14 @@ toml::table table_of(const py::handle& d, const std::string& source, const std::
     if (!py::isinstance<py::str>(k)) throw starsim::InputError(source + ": keys must be strings, got " + type_name(k));
     const std::string key = k.cast<std::string>();
     if (v.is_none()) continue;  // None: the key is left at its default
-    t.insert_or_assign(key, std::move(*to_toml_node(v, source, path.empty() ? key : path + "." + key)));
+    t.insert_or_assign(key, std::move(*to_toml_node(v, source, path.empty() ? key : path + "." + key, depth + 1)));
   }
   return t;
 }
 
-std::unique_ptr<toml::node> to_toml_node(const py::handle& v, const std::string& source, const std::string& path) {
+std::unique_ptr<toml::node> to_toml_node(const py::handle& v, const std::string& source, const std::string& path,
+                                         int depth) {
+  check_depth(depth, source, path);
   if (py::isinstance<py::bool_>(v)) return std::make_unique<toml::value<bool>>(v.cast<bool>());
   if (py::isinstance<py::int_>(v)) {
     try {
@@ -82,15 +97,16 @@ std::unique_ptr<toml::node> to_toml_node(const py::handle& v, const std::string&
   }
   if (py::isinstance<py::float_>(v)) return std::make_unique<toml::value<double>>(v.cast<double>());
   if (py::isinstance<py::str>(v)) return std::make_unique<toml::value<std::string>>(v.cast<std::string>());
-  if (py::isinstance<py::dict>(v)) return std::make_unique<toml::table>(table_of(v, source, path));
+  if (py::isinstance<py::dict>(v)) return std::make_unique<toml::table>(table_of(v, source, path, depth));
   // numpy scalars (0-d): their Python value
   if (py::hasattr(v, "dtype") && py::hasattr(v, "item") && py::len(v.attr("shape")) == 0)
-    return to_toml_node(v.attr("item")(), source, path);
+    return to_toml_node(v.attr("item")(), source, path, depth);
   if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v) || py::hasattr(v, "tolist")) {
     py::object seq = py::hasattr(v, "tolist") ? v.attr("tolist")() : py::reinterpret_borrow<py::object>(v);
     auto arr = std::make_unique<toml::array>();
     std::size_t i = 0;
-    for (const py::handle& e : seq) arr->push_back(*to_toml_node(e, source, path + "[" + std::to_string(i++) + "]"));
+    for (const py::handle& e : seq)
+      arr->push_back(*to_toml_node(e, source, path + "[" + std::to_string(i++) + "]", depth + 1));
     return arr;
   }
   throw starsim::InputError(source + ": key '" + path + "': a value of type " + type_name(v) +
@@ -136,7 +152,10 @@ py::object from_toml(const toml::node& n) {
 }
 
 // ------------------------------------------------------------------ JSON
-nlohmann::json to_json(const py::handle& v) {
+nlohmann::json to_json(const py::handle& v, int depth) {
+  if (depth > int(starsim::kMaxJsonDepth))
+    throw starsim::InputError("<dict>: nested deeper than " + std::to_string(starsim::kMaxJsonDepth) +
+                              " levels (a dict or list that contains itself?)");
   if (v.is_none()) return nullptr;
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>();
   if (py::isinstance<py::int_>(v)) return v.cast<long long>();
@@ -148,14 +167,14 @@ nlohmann::json to_json(const py::handle& v) {
   if (py::isinstance<py::str>(v)) return v.cast<std::string>();
   if (py::isinstance<py::dict>(v)) {
     nlohmann::json j = nlohmann::json::object();
-    for (const auto& [k, e] : py::reinterpret_borrow<py::dict>(v)) j[py::str(k).cast<std::string>()] = to_json(e);
+    for (const auto& [k, e] : py::reinterpret_borrow<py::dict>(v)) j[py::str(k).cast<std::string>()] = to_json(e, depth + 1);
     return j;
   }
-  if (py::hasattr(v, "dtype") && py::hasattr(v, "item") && py::len(v.attr("shape")) == 0) return to_json(v.attr("item")());
+  if (py::hasattr(v, "dtype") && py::hasattr(v, "item") && py::len(v.attr("shape")) == 0) return to_json(v.attr("item")(), depth);
   if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v) || py::hasattr(v, "tolist")) {
     py::object seq = py::hasattr(v, "tolist") ? v.attr("tolist")() : py::reinterpret_borrow<py::object>(v);
     nlohmann::json j = nlohmann::json::array();
-    for (const py::handle& e : seq) j.push_back(to_json(e));
+    for (const py::handle& e : seq) j.push_back(to_json(e, depth + 1));
     return j;
   }
   throw py::type_error("a value of type " + type_name(v) + " has no JSON form");

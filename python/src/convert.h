@@ -52,7 +52,7 @@ toml::table to_toml_table(const py::handle& d, const std::string& source);
 std::string to_toml_value_text(const py::handle& v, const std::string& key);
 py::object from_toml(const toml::node& n);
 
-nlohmann::json to_json(const py::handle& v);
+nlohmann::json to_json(const py::handle& v, int depth = 0);  // InputError deeper than kMaxJsonDepth
 py::object from_json(const nlohmann::json& j);
 
 // set={"psf.sigma_px": 0.5}, unset=["microstep.electrons"] -> overrides (unsets first, as the CLI).

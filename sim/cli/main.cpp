@@ -20,6 +20,7 @@
 #include <functional>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -68,7 +69,9 @@ void start_signal_thread() {
     if (sigwait(&set, &sig) != 0) return;
     starsim::io::abandon_all_outputs();
     const char* name = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "SIGHUP";
-    std::fprintf(stderr, "\nstarsim: interrupted by %s: %s\n", name, g_interrupted_leaves.load());
+    // On a terminal, the progress line is cleared first; a log gets exactly one line.
+    std::fprintf(stderr, "%sstarsim: interrupted by %s: %s\n", ::isatty(2) == 1 ? "\r\033[K" : "", name,
+                 g_interrupted_leaves.load());
     std::_Exit(128 + sig);
   }).detach();
   // A file-size limit (ulimit -f) must make write() fail with EFBIG, which the
@@ -132,37 +135,6 @@ class Console {
   std::chrono::steady_clock::time_point start_{}, last_{};
 };
 
-std::vector<std::string> split_formats(const std::string& s) {
-  std::vector<std::string> out;
-  std::size_t b = 0;
-  while (true) {
-    const std::size_t e = s.find(',', b);
-    out.push_back(s.substr(b, e == std::string::npos ? std::string::npos : e - b));
-    if (e == std::string::npos) break;
-    b = e + 1;
-  }
-  for (const auto& f : out)
-    if (f.empty()) throw starsim::InputError("--format: '" + s + "' has an empty entry; give e.g. --format exr,fits");
-  return out;
-}
-
-// --seed: a decimal integer in 0 .. 2^63 - 1 (the range of scene.seed).
-std::uint64_t parse_seed(const std::string& s) {
-  std::size_t used = 0;
-  unsigned long long v = 0;
-  bool ok = !s.empty() && s.find_first_not_of("0123456789") == std::string::npos && s.size() <= 19;
-  if (ok) {
-    try {
-      v = std::stoull(s, &used);
-    } catch (...) {
-      ok = false;
-    }
-  }
-  if (!ok || used != s.size() || v > 9223372036854775807ULL)
-    throw starsim::InputError("--seed: '" + s + "' is not an integer in 0..9223372036854775807");
-  return v;
-}
-
 // Whether a render or starmap run writes EXR, so loads the image plugin
 // (OpenImageIO): --format; else the scenario's [output] formats, peeked at
 // here (any output.* override, or a file that does not parse, counts as yes:
@@ -216,8 +188,15 @@ int main(int argc, char** argv) {
   // render
   auto* render = app.add_subcommand("render", "render synthetic frames from a scenario");
   std::string scenario_path, out_dir;
-  std::optional<std::string> formats, seed_text;
-  std::optional<int> frames;
+  // The commands' options for scenario keys (--frames, --seed, --format,
+  // --attitudes): declared once in scene::key_options(), each an override.
+  std::map<std::string, std::optional<std::string>> key_values;  // "command --name" -> value
+  auto key_option_flags = [&](CLI::App* a) {
+    for (const auto& o : starsim::scene::key_options())
+      if (a->get_name() == o.command)
+        a->add_option(std::string("--") + o.name, key_values[a->get_name() + " --" + o.name],
+                      std::string(o.help) + " (the same as --set " + o.key + (o.list ? "=[...]" : "=...") + ")");
+  };
   bool force = false, print_default = false;
   std::vector<std::string> sets, unsets;
   auto set_option = [&](CLI::App* a) {
@@ -232,9 +211,7 @@ int main(int argc, char** argv) {
   };
   render->add_option("scenario", scenario_path, "scenario TOML file (default: the embedded default scenario)");
   render->add_option("--out", out_dir, "output folder (replaced as a whole by the new run)");
-  render->add_option("--frames", frames, "number of frames (overrides scene.frames)")->check(CLI::Range(1, 1000000));
-  render->add_option("--seed", seed_text, "random seed 0..2^63-1 (overrides scene.seed)");
-  render->add_option("--format", formats, "comma-separated subset of exr,png,fits (default: all three)");
+  key_option_flags(render);
   render->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
   render->add_flag("--print-default", print_default, "print the embedded default scenario and exit");
   set_option(render);
@@ -273,16 +250,12 @@ int main(int argc, char** argv) {
   auto* smap = app.add_subcommand("starmap", "star maps of the real sky: a catalogue at an attitude, motion smear, "
                                              "FITS WCS, truth, quick-looks, ds9 regions");
   std::string smap_scenario, smap_out;
-  std::optional<std::string> smap_formats, smap_seed;
-  std::optional<int> smap_frames;
   bool smap_random = false;
   smap->add_option("scenario", smap_scenario,
                    "scenario TOML with [sky] and [attitude] sections (default: the embedded Orion map, "
                    "scenarios/starmap/orion.toml)");
   smap->add_option("--out", smap_out, "output folder (replaced as a whole by the new run)");
-  smap->add_option("--frames", smap_frames, "number of frames (overrides scene.frames)")->check(CLI::Range(1, 1000000));
-  smap->add_option("--seed", smap_seed, "random seed 0..2^63-1 (overrides scene.seed)");
-  smap->add_option("--format", smap_formats, "comma-separated subset of exr,png,fits (default: [output] formats)");
+  key_option_flags(smap);
   smap->add_flag("--random", smap_random, "every frame at a random attitude, seeded (the same as --set attitude.random=true)");
   smap->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
   smap->add_flag("--print-default", print_default, "print the embedded star-map scenario and exit");
@@ -293,14 +266,11 @@ int main(int argc, char** argv) {
   auto* att = app.add_subcommand("attitude", "attitude error before and after each compensation model: a Monte Carlo "
                                              "of star maps, extraction, identification, attitude");
   std::string att_scenario, att_out;
-  std::optional<int> att_n;
-  std::optional<std::string> att_seed;
   att->add_option("scenario", att_scenario,
                   "scenario TOML with [sky], [montecarlo] and the micro-step calibration sections (default: the "
                   "embedded seed sensor, scenarios/attitude/seed_sensor_bsc.toml)");
   att->add_option("--out", att_out, "output folder (replaced as a whole by the new run)");
-  att->add_option("--attitudes", att_n, "random attitudes (overrides montecarlo.attitudes)")->check(CLI::Range(1, 1000000));
-  att->add_option("--seed", att_seed, "random seed 0..2^63-1 (overrides scene.seed)");
+  key_option_flags(att);
   att->add_flag("--force", force, "replace a non-empty --out folder that is not a starsim run");
   att->add_flag("--print-default", print_default, "print the embedded Monte Carlo scenario and exit");
   set_option(att);
@@ -432,6 +402,7 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  starsim::io::set_recorded_command_line(starsim::io::result_changing_arguments(argc, argv));
   Console console(quiet, verbose);
   auto out = [&](const std::string& text) {
     if (!quiet) std::cout << text << std::flush;
@@ -446,20 +417,28 @@ int main(int argc, char** argv) {
   cli.out = out;
   cli.verbose = verbose;
   if (!scale.shard.empty()) g_interrupted_leaves = "the shard's committed tasks are kept (--resume finishes it)";
+  else if (*sweep && scale.slurm.empty())
+    g_interrupted_leaves = "the finished tasks are kept (the same command with --resume finishes the sweep)";
   scale.threads = threads;
   scale.force = force;
   scale.resume = resume;
   try {
     if (smap_random) sets.push_back("attitude.random=true");
     starsim::cli::OverrideArgs override_args{unsets, sets};
-    const std::vector<starsim::scene::Override> overrides = override_args.parsed();
+    std::vector<starsim::scene::Override> overrides = override_args.parsed();
+    // The commands' own options for scenario keys, after --set (they win).
+    for (const auto& o : starsim::scene::key_options()) {
+      const auto& v = key_values[std::string(o.command) + " --" + o.name];
+      if (v && app.got_subcommand(o.command))
+        overrides.push_back(starsim::scene::key_option_override(o, *v, std::string("--") + o.name + " " + *v));
+    }
     // Commands that write EXR frames load the image plugin before their first
     // memory check (its libraries count against RLIMIT_AS), not before: input
     // refused earlier never pays for the load. PNG and FITS need no plugin.
     if ((*render && !print_default &&
-         writes_exr(formats, scenario_path, starsim::scene::default_scenario_text(), sets, unsets)) ||
+         writes_exr(key_values["render --format"], scenario_path, starsim::scene::default_scenario_text(), sets, unsets)) ||
         (*smap && !print_default &&
-         writes_exr(smap_formats, smap_scenario, starsim::starmap::default_starmap_scenario_text(), sets, unsets)) ||
+         writes_exr(key_values["starmap --format"], smap_scenario, starsim::starmap::default_starmap_scenario_text(), sets, unsets)) ||
         (*micro && micro_frames == "exr"))
       starsim::set_before_memory_check([] { starsim::io::preload_image_plugin(); });
     if (*render) {
@@ -470,9 +449,6 @@ int main(int argc, char** argv) {
       if (out_dir.empty()) throw starsim::InputError("render: --out FOLDER is required");
       starsim::render::RenderOptions opt;
       opt.out_dir = out_dir;
-      opt.frames = frames;
-      if (seed_text) opt.seed = parse_seed(*seed_text);
-      if (formats) opt.formats = split_formats(*formats);
       opt.force = force;
       opt.monitor = console.monitor("render");
       const auto scn = scenario_path.empty() ? starsim::scene::default_scenario(overrides)
@@ -520,9 +496,6 @@ int main(int argc, char** argv) {
       if (smap_out.empty()) throw starsim::InputError("starmap: --out FOLDER is required");
       starsim::starmap::StarmapOptions opt;
       opt.out_dir = smap_out;
-      opt.frames = smap_frames;
-      if (smap_seed) opt.seed = parse_seed(*smap_seed);
-      if (smap_formats) opt.formats = split_formats(*smap_formats);
       opt.force = force;
       opt.monitor = console.monitor("starmap");
       const auto scn = smap_scenario.empty() ? starsim::starmap::default_starmap_scenario(overrides)
@@ -539,8 +512,6 @@ int main(int argc, char** argv) {
       if (att_out.empty()) throw starsim::InputError("attitude: --out FOLDER is required");
       starsim::attitude::AttitudeMcOptions opt;
       opt.out_dir = att_out;
-      opt.attitudes = att_n;
-      if (att_seed) opt.seed = parse_seed(*att_seed);
       opt.force = force;
       opt.monitor = console.monitor("attitude");
       const auto scn = att_scenario.empty() ? starsim::attitude::default_attitude_mc_scenario(overrides)

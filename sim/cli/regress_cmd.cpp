@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "starsim/core/error.h"
+#include "starsim/core/run_inputs.h"
 #include "starsim/io/output_dir.h"
 
 #ifndef STARSIM_VERSION
@@ -82,6 +83,7 @@ Suite load_suite(const std::vector<std::string>& files, const std::vector<scene:
 
 int finish_suite(const Suite& suite, const std::function<Baseline(std::size_t)>& now_of, bool update,
                  const std::string& junit, Console& console) {
+  if (!junit.empty()) refuse_input_as_output(junit, "--junit");  // every study, baseline and base is loaded
   std::vector<RegressReport> reports;
   bool failed = false;
   for (std::size_t i = 0; i < suite.specs.size(); ++i) {

@@ -1,1 +1,1 @@
-starsim_add_test(test_core SOURCES test_image.cpp test_rng.cpp LIBS starsim::core)
+starsim_add_test(test_core SOURCES test_image.cpp test_rng.cpp test_parallel.cpp LIBS starsim::core)

@@ -1,8 +1,6 @@
 // The attitude Monte Carlo (attitude_mc.h).
 #include "starsim/attitude/attitude_mc.h"
 
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -18,6 +16,7 @@
 #include "starsim/analysis/extract.h"
 #include "starsim/analysis/star_id.h"
 #include "starsim/core/error.h"
+#include "starsim/core/parallel.h"
 #include "starsim/experiments/microstep_run.h"
 #include "starsim/experiments/microstep_study.h"
 #include "starsim/experiments/svg_plot.h"
@@ -153,8 +152,8 @@ std::string fmt(double v, int prec = 3) {
 
 std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions& opt) {
   if (opt.out_dir.empty()) throw InputError("attitude: --out FOLDER is required");
-  const int frames = opt.attitudes.value_or(s.mc.attitudes);
-  const std::uint64_t seed = opt.seed.value_or(s.calibration.base.seed);
+  const int frames = s.mc.attitudes;
+  const std::uint64_t seed = s.calibration.base.seed;
   scene::check_frame_memory(s.map.base);
 
   // The calibration: the micro-step runs and their models.
@@ -257,7 +256,7 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
   std::vector<FrameResult> res(static_cast<std::size_t>(frames));
   std::atomic<std::uint64_t> done{0};
   opt.monitor.progress("attitudes", 0, std::uint64_t(frames));
-  tbb::parallel_for(0, frames, 1, [&](int k) {
+  starsim::parallel_for(0, frames, [&](int k) {
     FrameResult& r = res[std::size_t(k)];
     r.solves.assign(M, std::vector<Solve>(L));
     r.cx.assign(M, {});

@@ -3,15 +3,16 @@
 
 #include <Eigen/Dense>
 #include <nlopt.hpp>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <map>
 
 #include "calibrate_detail.h"
 #include "starsim/core/error.h"
+#include "starsim/core/parallel.h"
 #include "starsim/core/rng.h"
 #include "starsim/experiments/microstep_study.h"
 #include "starsim/scene/scenario.h"
@@ -119,7 +120,7 @@ Evaluation evaluate(const CalibrationSpec& spec, const std::vector<double>& thet
   std::vector<std::string> errors(R);
   if (ev.failure.empty()) {
     const std::uint64_t seed = s.base.seed;
-    tbb::parallel_for(0, R, [&](int r) {
+    starsim::parallel_for(0, R, [&](int r) {
       experiments::MicrostepScenario sr = s;
       sr.base.seed = r == 0 ? seed : derive_seed(seed, "replicate=" + std::to_string(r));
       try {
@@ -189,6 +190,10 @@ struct Context {
   double best = std::numeric_limits<double>::infinity();
   std::vector<double> best_u;
   std::uint64_t budget = 0;
+  // NLopt turns any exception of the objective into "nlopt failure": the
+  // objective keeps it here and stops NLopt (forced_stop); run_phase rethrows
+  // it, so Ctrl-C in Python is a KeyboardInterrupt and a full disk an OutputError.
+  std::exception_ptr failure;
 
   std::vector<double> theta(const std::vector<double>& u) const {
     std::vector<double> t(u.size());
@@ -216,7 +221,13 @@ struct Context {
 
 double objective(const std::vector<double>& u, std::vector<double>& grad, void* data) {
   (void)grad;  // derivative-free methods only
-  return static_cast<Context*>(data)->at(u).objective;
+  Context& ctx = *static_cast<Context*>(data);
+  try {
+    return ctx.at(u).objective;
+  } catch (...) {
+    ctx.failure = std::current_exception();
+    throw nlopt::forced_stop();
+  }
 }
 
 nlopt::algorithm global_algorithm(const std::string& n) {
@@ -239,10 +250,16 @@ void run_phase(nlopt::opt& opt, Context& ctx, std::vector<double> u) {
   double f = 0;
   try {
     opt.optimize(u, f);
+  } catch (const nlopt::forced_stop&) {
+    if (ctx.failure) std::rethrow_exception(ctx.failure);
+    throw std::logic_error("calibrate: NLopt stopped without a reason");
   } catch (const nlopt::roundoff_limited&) {
     // the best point so far stands
   } catch (const std::invalid_argument& e) {
     throw std::logic_error(std::string("calibrate: NLopt refused its arguments: ") + e.what());
+  } catch (const std::runtime_error&) {
+    if (ctx.failure) std::rethrow_exception(ctx.failure);  // NLopt's own wrapping of it
+    throw;
   }
 }
 

@@ -2,9 +2,11 @@
 #include "starsim/experiments/compensate.h"
 
 #include <sstream>
+#include <utility>
 
 #include "starsim/analysis/compensation_json.h"
 #include "starsim/core/error.h"
+#include "starsim/core/run_inputs.h"
 #include "starsim/io/csv.h"
 #include "starsim/io/output_dir.h"
 #include "text_util.h"
@@ -30,7 +32,13 @@ std::string run_compensate(const std::string& model_json, const std::string& cen
     pts[i] = {t.number(i, cx), t.number(i, cy)};
     if (!std::isfinite(pts[i].x) || !std::isfinite(pts[i].y))
       throw InputError(centroids_csv + ":" + std::to_string(t.line(i)) + ": x and y must be finite");
+    // A centroid lies on a frame of at most 65536 px per side (0-based, pixel centres at integers).
+    for (const auto& [name, v] : {std::pair{"x", pts[i].x}, std::pair{"y", pts[i].y}})
+      if (v < -0.5 || v > 65535.5)
+        throw InputError(centroids_csv + ":" + std::to_string(t.line(i)) + ": column '" + name + "': " +
+                         detail::round_trip(v) + " px is off any frame (-0.5 .. 65535.5 px)");
   }
+  if (!out_csv.empty()) refuse_input_as_output(out_csv, "--out");  // the model and the table are read
   std::vector<analysis::Point2> corr;
   try {
     corr = analysis::compensate(loaded.set, pts);

@@ -8,10 +8,12 @@
 
 #include "starsim/analysis/compensation_json.h"
 #include "starsim/core/error.h"
+#include "starsim/core/limits.h"
 #include "starsim/io/fits.h"
 #include "starsim/io/frames.h"
 #include "starsim/io/output_dir.h"
 #include "starsim/io/table.h"
+#include "text_util.h"
 
 namespace starsim::experiments {
 
@@ -121,12 +123,20 @@ std::string run_extract(const ExtractOptions& opt) {
   try {
     opt.params.validate();
   } catch (const ParamError& e) {
-    throw InputError("extract: " + e.key() + ": " + e.reason());
+    // Named as the command line spells it.
+    static const std::map<std::string, std::string> option{
+        {"k_sigma", "--k-sigma"},         {"threshold_dn", "--threshold-dn"},     {"filter_fwhm_px", "--filter-fwhm"},
+        {"box_px", "--box"},              {"filter_boxes", "--filter-boxes"},     {"min_area_px", "--min-area"},
+        {"max_area_px", "--max-area"},    {"nthresh", "--deblend-nthresh"},       {"min_cont", "--deblend-mincont"},
+        {"roi_margin_px", "--roi-margin"}, {"gain_e_per_dn", "--gain"},           {"saturation_dn", "--saturation"}};
+    const auto it = option.find(e.key());
+    throw InputError("extract: " + (it == option.end() ? e.key() : it->second + " (" + e.key() + ")") + ": " +
+                     e.reason());
   }
   std::map<std::string, std::string> stems;
   for (const auto& f : opt.frames) {
     if (!io::is_frame_file(f)) io::frame_format(f);  // InputError naming the file and the known types
-    if (!fs::is_regular_file(f)) throw InputError(f + ": no such frame file");
+    require_regular_file(f, "frame");  // "no such file", or what it is instead (a folder, a FIFO)
     const std::string s = stem_of(f);
     if (auto [it, fresh] = stems.emplace(s, f); !fresh)
       throw InputError(f + ": same name as " + it->second + " (outputs are named after the frame: " + s +
@@ -164,8 +174,29 @@ std::string run_extract(const ExtractOptions& opt) {
     opt.monitor.progress("frames", k, opt.frames.size());
     const io::FrameFile ff = io::read_frame_file(f);
     analysis::ExtractParams p = opt.params;
-    if (!opt.gain_given && ff.meta.gain_e_per_dn && *ff.meta.gain_e_per_dn > 0) p.gain_e_per_dn = *ff.meta.gain_e_per_dn;
-    if (!opt.saturation_given && ff.meta.saturate_dn) p.saturation_dn = *ff.meta.saturate_dn;
+    if (!opt.gain_given && ff.meta.gain_e_per_dn) {
+      const double g = *ff.meta.gain_e_per_dn;
+      if (!(std::isfinite(g) && g > 0))
+        throw InputError(f + ": header key 'GAIN': " + detail::round_trip(g) +
+                         " is not a gain (must be > 0 e-/DN): give --gain to use another");
+      p.gain_e_per_dn = g;
+    }
+    if (!opt.saturation_given && ff.meta.saturate_dn) {
+      const double s = *ff.meta.saturate_dn;
+      if (!(s > 0))
+        throw InputError(f + ": header key 'SATURATE': " + detail::round_trip(s) +
+                         " is not a saturation level (must be > 0 DN): give --saturation to use another");
+      p.saturation_dn = s;
+    }
+    {
+      std::size_t bad = 0;
+      for (int y = 0; y < ff.image.height(); ++y) {
+        const float* r = ff.image.row(y);
+        for (int x = 0; x < ff.image.width(); ++x) bad += !std::isfinite(r[x]);
+      }
+      if (bad)
+        opt.monitor.warning(f + ": " + std::to_string(bad) + " pixel(s) are not finite (inf or NaN): check the frame");
+    }
     analysis::Extraction ex;
     try {
       ex = analysis::extract(ff.image, p);

@@ -1,8 +1,7 @@
 // Micro-step runs: trajectory, rendering, measurement in memory and from
 // frames on disk (microstep_run.h).
+#include "starsim/core/parallel.h"
 #include "starsim/experiments/microstep_run.h"
-
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -299,7 +298,7 @@ MeasuredRun simulate_run(const MicrostepScenario& s, const RunSpec& run, const P
   m.positions.resize(traj.size());
   std::vector<int> saturated(traj.size(), 0);
   std::vector<std::uint32_t> flags(traj.size(), 0);
-  tbb::parallel_for(std::size_t(0), traj.size(), [&](std::size_t i) {
+  starsim::parallel_for(std::size_t(0), traj.size(), [&](std::size_t i) {
     std::vector<analysis::Centroid> cs;
     cs.reserve(std::size_t(s.microstep.frames_per_position));
     r.frames(int(i), [&](int, const ImageF& img) { cs.push_back(measurer.measure(img)); });

@@ -1,7 +1,6 @@
 #include "common.h"
 
-#include <tbb/parallel_for.h>
-
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <cctype>
@@ -9,16 +8,45 @@
 #include <cmath>
 #include <cstdlib>
 #include <ctime>
+#include <map>
+#include <mutex>
 
 #include "starsim/core/error.h"
 #include "starsim/core/limits.h"
+#include "starsim/core/parallel.h"
 
 namespace fs = std::filesystem;
 
 namespace starsim::io::detail {
 
+namespace {
+std::mutex g_shown_mutex;
+std::map<fs::path, fs::path> g_shown;  // staging folder -> run folder
+}  // namespace
+
+void show_as(const fs::path& staging, const fs::path& target) noexcept {
+  try {
+    std::lock_guard<std::mutex> g(g_shown_mutex);
+    if (target.empty()) g_shown.erase(staging);
+    else g_shown[staging] = target;
+  } catch (...) {
+  }
+}
+
+fs::path shown_path(const fs::path& p) {
+  std::lock_guard<std::mutex> g(g_shown_mutex);
+  for (const auto& [staging, target] : g_shown) {
+    auto [a, b] = std::mismatch(staging.begin(), staging.end(), p.begin(), p.end());
+    if (a != staging.end()) continue;
+    fs::path out = target;
+    for (; b != p.end(); ++b) out /= *b;
+    return out;
+  }
+  return p;
+}
+
 void fail(const fs::path& p, const std::string& reason) {
-  std::string msg = p.string() + ": " + reason;
+  std::string msg = shown_path(p).string() + ": " + reason;
   while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();
   for (std::size_t i = 0; (i = msg.find('\n', i)) != std::string::npos;) msg.replace(i, 1, "; ");  // one line
   throw InputError(msg);
@@ -77,7 +105,7 @@ void check_dn_integers(const fs::path& p, const ImageF& img, int adc_bits) {
   // Range first (NaN fails it), then integrality by an exact int conversion (max < 2^17).
   auto ok = [max](float v) { return v >= 0.0f && v <= max && float(static_cast<std::int32_t>(v)) == v; };
   std::atomic<bool> bad{false};
-  tbb::parallel_for(0, img.height(), [&](int y) {
+  starsim::parallel_for(0, img.height(), [&](int y) {
     const float* r = img.row(y);
     for (int x = 0; x < img.width(); ++x)
       if (!ok(r[x])) bad.store(true, std::memory_order_relaxed);

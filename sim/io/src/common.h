@@ -12,7 +12,15 @@
 
 namespace starsim::io::detail {
 
+// InputError "p: reason" (one line; p as shown_path(p)).
 [[noreturn]] void fail(const std::filesystem::path& p, const std::string& reason);
+
+// Messages name a run's files by the path they will have (out/raw.csv), not
+// by the hidden staging folder they are written in: show_as(staging, target)
+// registers a staging folder (an empty target removes it); shown_path(p)
+// rewrites a path inside a registered staging folder. Thread-safe.
+void show_as(const std::filesystem::path& staging, const std::filesystem::path& target) noexcept;
+std::filesystem::path shown_path(const std::filesystem::path& p);
 
 // Shortest text that parses back to exactly the same double (std::to_chars).
 std::string format_double(double v);

@@ -8,6 +8,7 @@
 #include "common.h"
 #include "starsim/core/error.h"
 #include "starsim/core/limits.h"
+#include "starsim/core/run_inputs.h"
 
 namespace fs = std::filesystem;
 
@@ -162,7 +163,9 @@ std::vector<double> CsvTable::numbers(std::string_view name) const {
 }
 
 CsvTable read_csv(const fs::path& path) {
-  return CsvTable::parse(read_text_file(path, kMaxCsvBytes, "CSV table"), path.string());
+  std::string text = read_text_file(path, kMaxCsvBytes, "CSV table");
+  note_input(path);
+  return CsvTable::parse(text, path.string());
 }
 
 std::string csv_field(std::string_view s) {

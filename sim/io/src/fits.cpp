@@ -1,8 +1,8 @@
 // FITS frames through CFITSIO. Layout and keywords: see fits.h.
+#include "starsim/core/parallel.h"
 #include "starsim/io/fits.h"
 
 #include <fitsio.h>
-#include <tbb/parallel_for.h>
 
 #include <cctype>
 #include <cmath>
@@ -332,7 +332,7 @@ void write_fits_impl(const fs::path& path, const std::vector<const ImageF*>& pla
     fail(path, "cannot write: CFITSIO produced no complete file");
   unsigned char* out = static_cast<unsigned char*>(mem.p) + data_start;
   const int rows = image.height(), width = image.width();
-  tbb::parallel_for(0, int(planes.size()) * rows, [&](int r) {
+  starsim::parallel_for(0, int(planes.size()) * rows, [&](int r) {
     const float* src = planes[std::size_t(r / rows)]->row(r % rows);
     unsigned char* q = out + std::size_t(r) * std::size_t(width) * sample;
     for (int x = 0; x < width; ++x) {

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "common.h"
+#include "starsim/core/run_inputs.h"
 #include "starsim/io/exr.h"
 #include "starsim/io/fits.h"
 #include "starsim/io/png.h"
@@ -41,6 +42,7 @@ bool is_frame_file(const fs::path& path) {
 }
 
 FrameFile read_frame_file(const fs::path& path) {
+  note_input(path);
   switch (frame_format(path)) {
     case FrameFormat::Fits: return read_fits(path);
     case FrameFormat::Png: return read_png(path);

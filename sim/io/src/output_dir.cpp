@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
+#include <cstdint>
 #include <cstring>
 #include <list>
 #include <mutex>
@@ -21,6 +22,7 @@
 
 #include "common.h"
 #include "starsim/core/error.h"
+#include "starsim/core/run_inputs.h"
 
 namespace fs = std::filesystem;
 
@@ -32,20 +34,18 @@ std::atomic<unsigned long> g_tmp_counter{0};
 // Hidden sibling of `target` unique to this process and call.
 fs::path temp_sibling(const fs::path& target) {
   const auto n = g_tmp_counter.fetch_add(1);
-  std::string name(1, '.');  // (appends, not "." + s: GCC 12 warns falsely on that)
-  name += target.filename().string();
-  name += '.';
-  name += std::to_string(::getpid());
-  name += '-';
-  name += std::to_string(n);
-  name += ".tmp";
-  return target.parent_path() / name;
+  std::string suffix(1, '.');  // (appends, not "." + s: GCC 12 warns falsely on that)
+  suffix += std::to_string(::getpid());
+  suffix += '-';
+  suffix += std::to_string(n);
+  suffix += ".tmp";
+  return target.parent_path() / hidden_sibling_name(target, suffix);
 }
 
 [[noreturn]] void fail_input(const fs::path& p, const std::string& reason) { detail::fail(p, reason); }
 
 [[noreturn]] void fail_output(const fs::path& p, const std::string& reason) {
-  throw OutputError(p.string() + ": " + reason);
+  throw OutputError(detail::shown_path(p).string() + ": " + reason);
 }
 
 }  // namespace
@@ -58,6 +58,7 @@ struct OutputDir::Live {
 
 namespace {
 
+thread_local std::vector<std::string> t_command_line;  // set_recorded_command_line
 std::mutex g_mutex;                  // guards the registry and every commit's folder exchange
 std::list<OutputDir::Live> g_live;   // stable addresses
 std::set<fs::path> g_temps;          // write_atomic temporaries being written
@@ -69,11 +70,7 @@ fs::path parent_of(const fs::path& target) {
 
 // Names of the hidden siblings of `target`.
 std::string sibling(const fs::path& target, const char* what) {
-  std::string name(1, '.');
-  name += target.filename().string();
-  name += ".starsim-";
-  name += what;
-  return name;
+  return hidden_sibling_name(target, std::string(".starsim-") + what);
 }
 
 // renameat2(RENAME_EXCHANGE) (Linux >= 3.15, glibc >= 2.28): swaps two existing paths atomically.
@@ -186,6 +183,7 @@ OutputDir::OutputDir(fs::path target, OutputOptions options) : target_(std::move
   const auto st = fs::symlink_status(target_, ec);
   if (fs::is_symlink(st)) fail_input(target_, "the output folder is a symbolic link; give the folder it points to");
   if (fs::exists(st) && !fs::is_directory(st)) fail_input(target_, "cannot use as output folder: it is not a folder");
+  refuse_input_as_output(target_, "--out");  // the inputs read so far; commit() checks all of them
 
   // Parent folders: created if missing (and removed again if the run fails).
   const fs::path parent = parent_of(target_);
@@ -263,6 +261,7 @@ OutputDir::OutputDir(fs::path target, OutputOptions options) : target_(std::move
     if (::mkdtemp(templ.data()) == nullptr) reason = std::strerror(errno);
     else live_->staging = staging_ = templ;
   }
+  if (reason.empty()) detail::show_as(staging_, target_);
   if (!reason.empty()) {
     release();
     fail_output(target_, "output folder is not writable: " + reason);
@@ -273,6 +272,7 @@ OutputDir::OutputDir(fs::path target, OutputOptions options) : target_(std::move
 }
 
 void OutputDir::release() noexcept {
+  if (!staging_.empty()) detail::show_as(staging_, {});
   std::lock_guard<std::mutex> g(g_mutex);
   if (live_) {
     g_live.remove_if([this](const Live& l) { return &l == live_; });
@@ -312,6 +312,7 @@ fs::path OutputDir::path(std::string_view relative) const {
 
 void OutputDir::commit() {
   if (committed_) throw std::logic_error("OutputDir::commit called twice");
+  refuse_input_as_output(target_, "--out");  // replacing the folder would delete an input of this run
   // Manifest: every file with its size, sorted; no clock, so reruns are identical.
   std::vector<std::pair<std::string, std::uintmax_t>> files;
   for (auto it = fs::recursive_directory_iterator(staging_); it != fs::recursive_directory_iterator(); ++it)
@@ -321,6 +322,7 @@ void OutputDir::commit() {
   m["starsim_run"] = 1;
   m["creator"] = detail::creator();
   m["command"] = options_.command;
+  if (!t_command_line.empty()) m["command_line"] = t_command_line;
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
   for (const auto& [name, bytes] : files) list.push_back({{"path", name}, {"bytes", bytes}});
   m["files"] = std::move(list);
@@ -347,6 +349,7 @@ void OutputDir::commit() {
     staging_ = aside;  // the old run, deleted below
   }
   committed_ = true;
+  detail::show_as(staging_, {});
   // The staging path now holds the previous run (or nothing): delete it.
   live_->staging = staging_;
   g.unlock();
@@ -370,6 +373,42 @@ void abandon_all_outputs() noexcept {
     }
     ::unlink(l.lock.c_str());
   }
+}
+
+std::string hidden_sibling_name(const fs::path& target, std::string_view suffix) {
+  // A file name has at most 255 bytes (NAME_MAX); 32 are left for what a
+  // caller appends (mkdtemp's XXXXXX, a process id).
+  constexpr std::size_t kMax = 255 - 32;
+  std::string name = target.filename().string();
+  if (1 + name.size() + suffix.size() > kMax) {
+    std::uint64_t h = 1469598103934665603ULL;  // FNV-1a 64 of the whole name: stable across processes
+    for (unsigned char c : name) h = (h ^ c) * 1099511628211ULL;
+    char hex[20];
+    std::snprintf(hex, sizeof hex, "~%016llx", (unsigned long long)h);
+    name = name.substr(0, kMax - 1 - suffix.size() - 17) + hex;
+  }
+  std::string out(1, '.');
+  out += name;
+  out += suffix;
+  return out;
+}
+
+void set_recorded_command_line(std::vector<std::string> args) { t_command_line = std::move(args); }
+
+std::vector<std::string> result_changing_arguments(int argc, const char* const* argv) {
+  std::vector<std::string> out{"starsim"};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--out" || a == "--threads") {
+      ++i;  // and its value
+      continue;
+    }
+    if (a.rfind("--out=", 0) == 0 || a.rfind("--threads=", 0) == 0 || a == "-q" || a == "--quiet" || a == "-v" ||
+        a == "--verbose" || a == "--force" || a == "--resume" || a == "-qv" || a == "-vq")
+      continue;
+    out.push_back(a);
+  }
+  return out;
 }
 
 }  // namespace starsim::io

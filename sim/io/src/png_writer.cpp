@@ -9,7 +9,6 @@
 // ended with a full flush (as pigz does: Adler, "pigz", 2007), so the blocks are
 // compressed in parallel and the bytes do not depend on the thread count;
 // Adler-32 combined in block order.
-#include <tbb/parallel_for.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -19,6 +18,7 @@
 #include <vector>
 
 #include "common.h"
+#include "starsim/core/parallel.h"
 #include "starsim/io/output_dir.h"
 #include "starsim/io/png.h"
 
@@ -96,7 +96,7 @@ void write_png(const fs::path& path, const ImageF& image, const FrameMeta& meta)
   std::vector<std::vector<unsigned char>> packed(static_cast<std::size_t>(blocks));
   std::vector<uLong> adler(static_cast<std::size_t>(blocks));
   std::vector<std::size_t> length(static_cast<std::size_t>(blocks));
-  tbb::parallel_for(0, blocks, [&](int b) {
+  starsim::parallel_for(0, blocks, [&](int b) {
     const int y0 = b * kRows, y1 = std::min(h, y0 + kRows);
     std::vector<unsigned char> raw(row * std::size_t(y1 - y0));
     unsigned char* q = raw.data();

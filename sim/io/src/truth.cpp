@@ -7,6 +7,7 @@
 
 #include "common.h"
 #include "starsim/core/limits.h"
+#include "starsim/core/run_inputs.h"
 #include "starsim/io/csv.h"
 #include "starsim/io/frame.h"
 #include "starsim/io/output_dir.h"
@@ -92,6 +93,7 @@ std::vector<TruthRow> read_truth_csv(const fs::path& path) {
 
 std::vector<TruthRow> read_truth_json(const fs::path& path) {
   const std::string text = read_text_file(path, kMaxJsonBytes, "truth table");
+  note_input(path);
   check_json_nesting(text, path.string());
   json j;
   try {

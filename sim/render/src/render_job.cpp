@@ -75,9 +75,9 @@ static_assert(Experiment<RenderExperiment>);
 
 std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt) {
   if (opt.out_dir.empty()) throw InputError("--out: an output folder is required");
-  const std::vector<std::string> formats = frame_formats(opt.formats, scenario.output.formats);
-  const int frames = opt.frames.value_or(scenario.frames);
-  const std::uint64_t seed = opt.seed.value_or(scenario.seed);
+  const std::vector<std::string> formats = frame_formats({}, scenario.output.formats);
+  const int frames = scenario.frames;
+  const std::uint64_t seed = scenario.seed;
 
   // EXR goes through the image plugin: loaded before the memory check, which then counts its libraries.
   if (std::find(formats.begin(), formats.end(), "exr") != formats.end()) io::preload_image_plugin();

@@ -1,3 +1,4 @@
+#include "starsim/core/parallel.h"
 #include "starsim/render/scene.h"
 
 #include <algorithm>
@@ -5,8 +6,6 @@
 #include <iomanip>
 #include <sstream>
 #include <vector>
-
-#include <tbb/parallel_for.h>
 
 #include "starsim/core/error.h"
 #include "starsim/core/limits.h"
@@ -213,7 +212,7 @@ void Scene::render_into(ImageF& out, std::uint32_t frame, std::uint64_t seed,
   constexpr int kBand = 32;
   const auto ap = detector_->aperture();
   const int bands = (w.height + kBand - 1) / kBand;
-  tbb::parallel_for(0, bands, [&](int b) {
+  starsim::parallel_for(0, bands, [&](int b) {
     const Window bw{w.x0, w.y0 + b * kBand, w.width, std::min(kBand, w.height - b * kBand)};
     ImageD e(bw, 0.0);
     for (const auto& st : stars_) {

@@ -71,6 +71,12 @@ toml::table parse_value(const Override& o) {
     toml::table t = toml::parse("v = " + o.value, o.origin());
     if (t.size() == 1 && t.contains("v")) return t;
   } catch (const toml::parse_error&) {
+    // An integer literal TOML cannot hold is an error, not the string "9223372036854775808".
+    const std::string& v = o.value;
+    const std::size_t d = (!v.empty() && (v[0] == '-' || v[0] == '+')) ? 1 : 0;
+    if (v.size() > d && v.find_first_not_of("0123456789", d) == std::string::npos)
+      throw InputError(o.origin() + ": key '" + o.key + "': " + v +
+                       " is outside the 64-bit integer range -9223372036854775808..9223372036854775807");
   }
   toml::table t;
   t.insert("v", o.value);
@@ -198,6 +204,49 @@ std::string to_toml_text(const toml::table& doc) {
   std::ostringstream os;
   os << "# the scenario with the command line's --set overrides applied\n" << doc << "\n";
   return os.str();
+}
+
+const std::vector<KeyOption>& key_options() {
+  static const std::vector<KeyOption> options{
+      {"render", "frames", "scene.frames", false, "number of frames"},
+      {"render", "seed", "scene.seed", false, "random seed 0..2^63-1"},
+      {"render", "format", "output.formats", true, "comma-separated subset of exr,png,fits"},
+      {"starmap", "frames", "scene.frames", false, "number of frames"},
+      {"starmap", "seed", "scene.seed", false, "random seed 0..2^63-1"},
+      {"starmap", "format", "output.formats", true, "comma-separated subset of exr,png,fits"},
+      {"attitude", "attitudes", "montecarlo.attitudes", false, "random attitudes"},
+      {"attitude", "seed", "scene.seed", false, "random seed 0..2^63-1"},
+  };
+  return options;
+}
+
+Override key_option_override(const KeyOption& o, const std::string& value, const std::string& label) {
+  Override r;
+  r.key = o.key;
+  r.label = label;
+  if (!o.list) {
+    r.value = value;
+    return r;
+  }
+  // "a,b" -> ["a", "b"]
+  std::string a = "[";
+  std::size_t b = 0;
+  while (true) {
+    const std::size_t e = value.find(',', b);
+    const std::string item = value.substr(b, e == std::string::npos ? std::string::npos : e - b);
+    if (item.empty())
+      throw InputError(label + ": '" + value + "' has an empty entry; give e.g. exr,fits");
+    a += (a.size() > 1 ? ", \"" : "\"");
+    for (char c : item) {
+      if (c == '"' || c == '\\') a += '\\';
+      a += c;
+    }
+    a += '"';
+    if (e == std::string::npos) break;
+    b = e + 1;
+  }
+  r.value = a + "]";
+  return r;
 }
 
 }  // namespace starsim::scene

@@ -9,6 +9,7 @@
 
 #include "starsim/core/error.h"
 #include "starsim/core/limits.h"
+#include "starsim/core/run_inputs.h"
 #include "starsim/io/frames.h"
 #include "starsim/scene/overrides.h"
 #include "starsim/scene/param_table.h"
@@ -485,7 +486,11 @@ Scenario parse_scenario_tables(const ParamTable& t, const std::string& text, con
   return s;
 }
 
-std::string read_scenario_text(const std::string& path) { return read_text_file(path, kMaxScenarioBytes, "scenario"); }
+std::string read_scenario_text(const std::string& path) {
+  std::string text = read_text_file(path, kMaxScenarioBytes, "scenario");
+  note_input(path);
+  return text;
+}
 
 Scenario load_scenario(const std::string& path, const std::vector<Override>& overrides) {
   const std::filesystem::path p(path);

@@ -10,6 +10,7 @@
 #include "starsim/core/error.h"
 #include "starsim/core/limits.h"
 #include "starsim/core/rng.h"
+#include "starsim/core/run_inputs.h"
 #include "starsim/io/csv.h"
 
 namespace starsim::sky {
@@ -40,7 +41,9 @@ Catalogue Catalogue::brighter_than(double limit) const {
 }
 
 Catalogue read_bsc(const std::filesystem::path& path) {
-  return parse_bsc(read_text_file(path, kMaxCsvBytes, "star catalogue"), path.string());
+  std::string text = read_text_file(path, kMaxCsvBytes, "star catalogue");
+  note_input(path);
+  return parse_bsc(text, path.string());
 }
 
 Catalogue parse_bsc(std::string_view text, const std::string& source) {

@@ -1,6 +1,5 @@
 // The `starsim starmap` driver (starmap.h): frames, WCS, truth, attitude,
 // quick-looks and regions, written atomically into one folder.
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <atomic>
@@ -13,6 +12,7 @@
 #include <sstream>
 
 #include "starsim/core/error.h"
+#include "starsim/core/parallel.h"
 #include "starsim/io/exr.h"
 #include "starsim/io/fits.h"
 #include "starsim/io/frames.h"
@@ -80,9 +80,9 @@ io::Table attitude_table() {
 
 std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
   if (opt.out_dir.empty()) throw InputError("--out: an output folder is required");
-  const std::vector<std::string> formats = render::frame_formats(opt.formats, s.base.output.formats);
-  const int frames = opt.frames.value_or(s.base.frames);
-  const std::uint64_t seed = opt.seed.value_or(s.base.seed);
+  const std::vector<std::string> formats = render::frame_formats({}, s.base.output.formats);
+  const int frames = s.base.frames;
+  const std::uint64_t seed = s.base.seed;
 
   // EXR goes through the image plugin: loaded before the memory check, which then counts its libraries.
   if (std::find(formats.begin(), formats.end(), "exr") != formats.end()) io::preload_image_plugin();
@@ -128,7 +128,7 @@ std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
   };
   std::vector<FrameRows> rows(static_cast<std::size_t>(frames));
   std::atomic<std::uint64_t> done{0};
-  tbb::parallel_for(0, frames, 1, [&](int k) {
+  starsim::parallel_for(0, frames, [&](int k) {
     ImageF dn(base.frame());
     StarmapFrame f = map.frame(k, seed);
     const render::Scene scene = base.with_stars(f.stars);

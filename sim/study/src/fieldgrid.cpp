@@ -1,7 +1,6 @@
 // The field-grid study (fieldgrid.h): scenario, plan, runs, policies, cells.
+#include "starsim/core/parallel.h"
 #include "starsim/study/fieldgrid.h"
-
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -366,7 +365,7 @@ FieldGridResults FieldGridExperiment::reduce(std::vector<experiments::MeasuredRu
   const std::size_t ncell = std::size_t(p.nx * p.ny), ncombo = cs.size(), R = std::size_t(p.replicates);
   // Analysed series by run, in plan order.
   std::vector<analysis::AxisSeries> series(measured.size());
-  tbb::parallel_for(std::size_t(0), measured.size(), [&](std::size_t i) {
+  starsim::parallel_for(std::size_t(0), measured.size(), [&](std::size_t i) {
     series[i] = analysis::analyse(measured[i].axis_run(runs_[i].axis));
   });
   // Index: replicate, axis, cell -> grid run; (replicate, axis, calibration cell) -> cross runs.
@@ -383,7 +382,7 @@ FieldGridResults FieldGridExperiment::reduce(std::vector<experiments::MeasuredRu
   std::vector<Values> values(R * 2 * ncell * ncombo);
   const auto& comp = s.ms.compensation;
   const std::size_t centre = std::size_t(s.centre_y() * p.nx + s.centre_x());
-  tbb::parallel_for(std::size_t(0), R * 2, [&](std::size_t ra) {
+  starsim::parallel_for(std::size_t(0), R * 2, [&](std::size_t ra) {
     const std::size_t r = ra / 2;
     const Axis axis = ra % 2 == 0 ? Axis::X : Axis::Y;
     const std::string an = analysis::axis_name(axis);

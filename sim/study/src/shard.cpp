@@ -237,7 +237,12 @@ ShardOutcome run_shard(const ShardJob& job, const std::vector<const SweepPlan*>&
                           to_json(r).dump() + "\n");
     monitor.progress("tasks", done.fetch_add(1) + 1, refs.size());
   };
-  run_tasks(experiment, std::move(known), commit);
+  keeping_finished_tasks([&] { return run_tasks(experiment, std::move(known), commit); },
+                         [&] {
+                           return std::to_string(done.load()) + " of " + std::to_string(refs.size()) +
+                                  " tasks of the shard are kept in " + dir.string() +
+                                  " (the same command with --resume finishes it)";
+                         });
   outcome.run = outcome.owned - outcome.resumed;
   outcome.summary = "shard " + shard.text() + ": " + std::to_string(outcome.owned) + " of " +
                     std::to_string(job.total_tasks()) + " tasks committed in " + dir.string() + " (" +

@@ -1,7 +1,6 @@
 // Sweep files and plans (sweep.h).
+#include "starsim/core/parallel.h"
 #include "starsim/study/sweep.h"
-
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -346,7 +345,7 @@ SweepPlan plan_sweep(const SweepSpec& spec, const std::function<bool(std::size_t
   };
   std::vector<SweepPoint> points(combos.size());
   std::vector<std::string> errors(combos.size());
-  tbb::parallel_for(std::size_t(0), combos.size(), [&](std::size_t p) {
+  starsim::parallel_for(std::size_t(0), combos.size(), [&](std::size_t p) {
     try {
       points[p] = make_point(p);
     } catch (const InputError& e) {

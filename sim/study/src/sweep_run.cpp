@@ -61,7 +61,7 @@ SweepOutcome run_sweep(const SweepPlan& plan, const std::string& out_dir, const 
   const Monitor& monitor = options.monitor;
   io::OutputDir out(out_dir, {options.force, "sweep"});  // locks out_dir (and thus the checkpoints) until the end
   const fs::path target = out.target();
-  const fs::path ckpt = target.parent_path() / ("." + target.filename().string() + ".starsim-sweep");
+  const fs::path ckpt = target.parent_path() / io::hidden_sibling_name(target, ".starsim-sweep");
   const fs::path points = ckpt / "points";
   const std::string fp = sweep_fingerprint(plan.spec);
   const nlohmann::json header{{"fingerprint", fp}, {"sweep", plan.spec.file}, {"tasks", plan.tasks.size()}};
@@ -118,10 +118,17 @@ SweepOutcome run_sweep(const SweepPlan& plan, const std::string& out_dir, const 
     r = task_from_json(nlohmann::json::parse(text), plan.tasks[k].id);
     monitor.progress("tasks", done.fetch_add(1) + 1, total);
   };
-  const std::vector<TaskResult> results = run_tasks(experiment, std::move(known), commit);
+  const auto hint = [&] {
+    std::size_t kept = 0;
+    for (const auto& e : fs::directory_iterator(points, ec)) kept += e.path().extension() == ".json";
+    return std::to_string(kept) + " of " + std::to_string(total) + " tasks are kept in " + ckpt.string() +
+           " (the same command with --resume finishes the sweep)";
+  };
+  const std::vector<TaskResult> results =
+      keeping_finished_tasks([&] { return run_tasks(experiment, std::move(known), commit); }, hint);
   outcome.tasks_run = plan.tasks.size() - outcome.tasks_resumed;
 
-  outcome.summary = commit_sweep(plan, results, out);
+  outcome.summary = keeping_finished_tasks([&] { return commit_sweep(plan, results, out); }, hint);
   fs::remove_all(ckpt, ec);
   return outcome;
 }

@@ -27,7 +27,7 @@
 //   roi_margin_px   px     2           centroid ROI: the source's bounding box grown by this
 //   gain_e_per_dn   e-/DN  NaN         conversion gain; NaN = unknown: uncertainties then
 //                                      hold the background noise only, not the stars' shot noise
-//   saturation_dn   DN     +inf        f >= this flags the source saturated
+//   saturation_dn   DN     +inf        f >= this flags the source saturated (> 0)
 //
 // Per source the centroider sees f - level(x, y) (so background_dn = 0), with
 // threshold_dn = k_sigma rms (threshold_cog, cog, squared_cog; fixed mode:

@@ -10,15 +10,15 @@
 //   Results reduce(std::vector<TaskResult>) const; // plan order; fits, evaluation, findings
 //
 // run_tasks() runs the tasks in parallel (TBB; a run() that is itself
-// parallel shares the same pool, so nothing is oversubscribed), skipping
+// parallel shares the same pool, so nothing is oversubscribed; a task that
+// throws cancels the others and its exception reaches the caller, never a
+// half-filled result list: parallel.h), skipping
 // tasks whose results are already known (a resumed run), and hands every
 // finished result to `commit` (from the worker thread) before storing it:
 // that is where a driver writes a checkpoint, streams a frame to disk or
 // reports progress. Because run() is pure and results are stored by task
 // index, the results never depend on the thread count or the order of
 // completion.
-#include <tbb/parallel_for.h>
-
 #include <concepts>
 #include <cstddef>
 #include <functional>
@@ -26,6 +26,8 @@
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "starsim/core/parallel.h"
 
 namespace starsim {
 
@@ -50,15 +52,19 @@ std::vector<typename E::TaskResult> run_tasks(const E& e,
                                               const CommitFn<E>& commit = {}) {
   const std::size_t n = e.plan().size();
   known.resize(n);
-  tbb::parallel_for(std::size_t(0), n, std::size_t(1), [&](std::size_t i) {
+  starsim::parallel_for(std::size_t(0), n, [&](std::size_t i) {
     if (known[i]) return;
     typename E::TaskResult r = e.run(i);
+    throw_if_cancelled();  // a run() cut short by a failing sibling is not committed
     if (commit) commit(i, r);
     known[i] = std::move(r);
   });
   std::vector<typename E::TaskResult> out;
   out.reserve(n);
-  for (auto& r : known) out.push_back(std::move(*r));
+  for (auto& r : known) {
+    if (!r) throw Cancelled();  // unreachable after a complete loop; never read an empty result
+    out.push_back(std::move(*r));
+  }
   return out;
 }
 

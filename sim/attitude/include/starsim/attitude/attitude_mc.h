@@ -81,8 +81,8 @@ const std::string& default_attitude_mc_scenario_text();
 
 struct AttitudeMcOptions {
   std::string out_dir;
-  std::optional<int> attitudes;           // overrides montecarlo.attitudes
-  std::optional<std::uint64_t> seed;      // overrides scene.seed
+  // Attitudes and seed are the scenario's (montecarlo.attitudes, scene.seed):
+  // --attitudes/--seed are overrides of those keys.
   bool force = false;
   Monitor monitor;
 };

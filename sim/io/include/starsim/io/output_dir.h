@@ -97,6 +97,21 @@ class OutputDir {
 // the CLI's signal thread right before it exits.
 void abandon_all_outputs() noexcept;
 
+// The command line the manifest of every run this thread commits records
+// ("command_line"), as the front end reports it: the arguments as given, less
+// those that cannot change a result (--out DIR, --threads, -q, -v, --force,
+// --resume), so reruns into other folders or with other thread counts still
+// give identical folders. pystarsim records the equivalent command line.
+void set_recorded_command_line(std::vector<std::string> args);
+// args[1..] less the options above, after "starsim" (what the CLI records).
+std::vector<std::string> result_changing_arguments(int argc, const char* const* argv);
+
+// "." + target's name + suffix: the hidden siblings (staging folder, lock,
+// temporaries, a sweep's checkpoints). A name too long to take the suffix
+// within the 255 bytes of a file name is shortened to its head and a hash of
+// all of it, so folders of any valid name can be used.
+std::string hidden_sibling_name(const std::filesystem::path& target, std::string_view suffix);
+
 // True if `folder` holds a committed starsim run (a readable manifest).
 bool is_starsim_run(const std::filesystem::path& folder);
 

@@ -16,9 +16,9 @@ namespace starsim::render {
 
 struct RenderOptions {
   std::string out_dir;
-  std::optional<int> frames;             // overrides scene.frames
-  std::optional<std::uint64_t> seed;     // overrides scene.seed
-  std::vector<std::string> formats;      // empty: the scenario's [output] formats
+  // Frames, seed and formats are the scenario's (scene.frames, scene.seed,
+  // output.formats): a front end's --frames/--seed/--format are overrides of
+  // those keys, so the recorded scenario reproduces the run.
   bool force = false;                    // replace a non-empty folder that is not a starsim run
   Monitor monitor;                       // warnings (stars not fully rendered) and progress per frame
 };

@@ -27,7 +27,13 @@ struct Override {
   std::string key;    // dotted path with optional [i] / [field=value] selectors
   std::string value;  // the text after '='
   bool unset = false; // remove the key instead (`--unset KEY`, sweep.unset)
-  std::string origin() const { return unset ? "--unset " + key : "--set " + key + "=" + value; }
+  // How the user gave it, when not as --set/--unset: a front end's own option
+  // for the key ("--frames 3", Python's "frames=3"), named in messages.
+  std::string label{};
+  std::string origin() const {
+    if (!label.empty()) return label;
+    return unset ? "--unset " + key : "--set " + key + "=" + value;
+  }
 };
 
 // "KEY=VALUE" -> Override; InputError "--set 'ARG': ..." when malformed.
@@ -47,5 +53,21 @@ Origins apply_overrides(toml::table& doc, const std::vector<Override>& overrides
 
 // The document as TOML text (what a run records when overrides were applied).
 std::string to_toml_text(const toml::table& doc);
+
+// The commands' own options for scenario keys, declared once for every front
+// end: `starsim render --frames 3` and pystarsim's run("render", frames=3)
+// are both the override scene.frames=3, labelled as given, so the loader
+// checks them like the key in a file and the recorded scenario holds them.
+struct KeyOption {
+  const char* command;  // render, starmap, attitude
+  const char* name;     // the option without "--" (CLI) = the keyword (Python)
+  const char* key;      // the scenario key it sets
+  bool list;            // a comma-separated list on the command line -> a TOML array of strings
+  const char* help;
+};
+const std::vector<KeyOption>& key_options();
+// The override of `o` with the value as given (CLI text; a list is split at
+// commas), named `label` in messages. InputError for an empty list entry.
+Override key_option_override(const KeyOption& o, const std::string& value, const std::string& label);
 
 }  // namespace starsim::scene

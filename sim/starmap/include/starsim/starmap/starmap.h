@@ -135,9 +135,8 @@ void flag_saturated(StarmapFrame& f, const ImageF& dn, double saturation_dn);
 
 struct StarmapOptions {
   std::string out_dir;
-  std::optional<int> frames;
-  std::optional<std::uint64_t> seed;
-  std::vector<std::string> formats;  // empty: the scenario's [output] formats
+  // Frames, seed and formats are the scenario's (scene.frames, scene.seed,
+  // output.formats): --frames/--seed/--format are overrides of those keys.
   bool force = false;
   Monitor monitor;
 };

@@ -25,9 +25,11 @@
 // Every task's table goes through its JSON text before reduce(), so a resumed
 // sweep's folder is byte-identical to an uninterrupted one. The checkpoint
 // folder is removed once the result folder is committed.
+#include <functional>
 #include <string>
 #include <vector>
 
+#include "starsim/core/error.h"
 #include "starsim/core/monitor.h"
 #include "starsim/experiments/microstep_study.h"
 #include "starsim/io/output_dir.h"
@@ -95,6 +97,22 @@ class SweepExperiment {
 // The tasks' monitor: warnings only, each distinct one passed to `monitor`
 // once (many tasks of a sweep warn alike); thread-safe.
 Monitor warnings_once(const Monitor& monitor);
+
+// The rule for a study that fails (README "When a run fails"): a study that
+// checkpoints (a sweep, a shard) keeps its finished tasks, whatever the
+// failure (an error, a signal, a kill), and its error's last words say so;
+// every other run leaves nothing. Runs f(); an InputError or OutputError
+// escaping it is rethrown, same type, with ": " + hint() appended.
+template <class F>
+decltype(auto) keeping_finished_tasks(F&& f, const std::function<std::string()>& hint) {
+  try {
+    return f();
+  } catch (const InputError& e) {
+    throw InputError(std::string(e.what()) + ": " + hint());
+  } catch (const OutputError& e) {
+    throw OutputError(std::string(e.what()) + ": " + hint());
+  }
+}
 
 // What a sweep's tasks depend on: the sweep file's text, the base scenario's
 // and the overrides (16 hex digits). Checkpoints and shards must match it.

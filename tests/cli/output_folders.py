@@ -285,8 +285,18 @@ def test_reproducible():
               "--set", "star[2].electrons=5e4"], d)
     r2 = run(["render", os.path.join(d, "set-1", "scenario.toml"), "--out", os.path.join(d, "set-2"), "-q"], d)
     check(r1.returncode == 0 and r2.returncode == 0, f"reproducible: --set render failed: {r1.stderr}{r2.stderr}")
-    check(same_tree(os.path.join(d, "set-1"), os.path.join(d, "set-2")) == [],
+    # Every file but the manifest, whose command_line says how each was made.
+    check(same_tree(os.path.join(d, "set-1"), os.path.join(d, "set-2")) == ["starsim-run.json"],
           "reproducible: the recorded scenario of a --set run does not reproduce it")
+    import json
+    with open(os.path.join(d, "set-1", "starsim-run.json")) as f:
+        m1 = json.load(f)
+    with open(os.path.join(d, "set-2", "starsim-run.json")) as f:
+        m2 = json.load(f)
+    check(m1["command_line"][-4:] == ["--set", "psf.sigma_px=1.3", "--set", "star[2].electrons=5e4"],
+          f"reproducible: the manifest does not record the command line: {m1.get('command_line')}")
+    m1.pop("command_line"), m2.pop("command_line")
+    check(m1 == m2, "reproducible: the manifests differ beyond the command line")
     print("reproducible: render and microstep folders byte-identical across reruns and --threads 1 / 2; "
           "a --set run's scenario.toml reproduces it")
 

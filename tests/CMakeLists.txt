@@ -41,7 +41,11 @@ endforeach()
 
 # Hardening II (issue 23): a failing task never crashes a study, outputs never
 # replace inputs, run folders record how to reproduce them, long names, readers.
-foreach(_t task_fault inputs record names readers)
+set(_hardening_cases task_fault inputs record names readers)
+if(NOT STARSIM_SANITIZE)
+  list(APPEND _hardening_cases plots)  # ASan reserves terabytes of address space: no `ulimit -v`
+endif()
+foreach(_t ${_hardening_cases})
   add_test(NAME "cli: hardening: ${_t}"
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/hardening_checks.py $<TARGET_FILE:starsim_cli>
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli-work/hardening-${_t} ${_t})

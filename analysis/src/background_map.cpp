@@ -219,7 +219,7 @@ std::vector<double> spline_second(const std::vector<double>& t, const std::vecto
 
 BackgroundMap estimate_background_mesh(const ImageF& img, const BackgroundMapParams& p) {
   p.validate();
-  if (img.empty()) throw std::invalid_argument("estimate_background_map: empty image");
+  if (img.empty()) throw std::invalid_argument("the image is empty");
   const int W = img.width(), H = img.height(), B = p.box_px;
   BackgroundMap out;
   out.box_px = B;
@@ -270,7 +270,7 @@ BackgroundMap estimate_background_mesh(const ImageF& img, const BackgroundMapPar
   std::vector<double> level(est.size()), rms(est.size());
   bool any = false;
   for (const auto& e : est) any = any || e.good;
-  if (!any) throw std::invalid_argument("estimate_background_map: no box has enough finite pixels");
+  if (!any) throw std::invalid_argument("no background box has enough finite pixels (is the frame all inf or NaN?)");
   for (int k = 0; k < nx * ny; ++k) {
     if (est[std::size_t(k)].good) {
       level[std::size_t(k)] = est[std::size_t(k)].level;

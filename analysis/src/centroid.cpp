@@ -42,6 +42,9 @@ std::string describe_centroid_flags(std::uint32_t flags) {
 
 Window square_window(int px, int py, int half_width_px) {
   const int hw = half_width_px < 0 ? 0 : half_width_px;
+  if (hw > kMaxCoordinatePx / 4 || px < -kMaxCoordinatePx / 2 || px > kMaxCoordinatePx / 2 ||
+      py < -kMaxCoordinatePx / 2 || py > kMaxCoordinatePx / 2)
+    throw std::invalid_argument("square_window: the centre must lie within +-2^29 px and the half width within 2^28 px");
   return {px - hw, py - hw, 2 * hw + 1, 2 * hw + 1};
 }
 

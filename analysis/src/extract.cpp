@@ -108,7 +108,7 @@ struct Pending {  // a source before ordering
 
 Extraction extract(const ImageF& img, const ExtractParams& p) {
   p.validate();
-  if (img.empty()) throw std::invalid_argument("extract: empty image");
+  if (img.empty()) throw std::invalid_argument("the image is empty");
   Extraction out;
   out.background = estimate_background_mesh(img, p.background);
   const BackgroundMap& bg = out.background;

@@ -113,7 +113,7 @@ void SegmentParams::validate() const {
 
 Segmentation segment(const ImageF& img, const SegmentParams& p, const Window& frame) {
   p.validate();
-  if (img.empty()) throw std::invalid_argument("segment: empty image");
+  if (img.empty()) throw std::invalid_argument("the image is empty");
   return segment(img, p, estimate_background(img, p.background), frame);
 }
 
@@ -202,7 +202,7 @@ Segmentation segment_impl(const ImageF& img, const SegmentParams& p, Segmentatio
 Segmentation segment(const ImageF& img, const SegmentParams& p, const Background& bg,
                      const Window& frame) {
   p.validate();
-  if (img.empty()) throw std::invalid_argument("segment: empty image");
+  if (img.empty()) throw std::invalid_argument("the image is empty");
   Segmentation out;
   out.background = bg;
   out.threshold_dn =
@@ -214,7 +214,7 @@ Segmentation segment(const ImageF& img, const SegmentParams& p, const Background
 
 Segmentation segment(const ImageF& img, const SegmentParams& p, const BackgroundMap& map, const Window& frame) {
   p.validate();
-  if (img.empty()) throw std::invalid_argument("segment: empty image");
+  if (img.empty()) throw std::invalid_argument("the image is empty");
   if (map.level.window() != img.window() || map.rms.window() != img.window())
     throw std::invalid_argument("segment: the background map is not of this image's window");
   Segmentation out;

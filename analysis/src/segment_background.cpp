@@ -42,7 +42,7 @@ double truncation_factor(double k) {
 
 Background estimate_background(const ImageF& img, const BackgroundParams& p) {
   p.validate();
-  if (img.empty()) throw std::invalid_argument("estimate_background: empty image");
+  if (img.empty()) throw std::invalid_argument("the image is empty");
   const int W = img.width(), H = img.height();
   const int b = p.border_px;
   auto in_region = [&](int x, int y) {
@@ -62,7 +62,7 @@ Background estimate_background(const ImageF& img, const BackgroundParams& p) {
     for (int x = 0; x < W; x += step)
       if (in_region(x, y) && std::isfinite(row[x])) v.push_back(row[x]);
   }
-  if (v.empty()) throw std::invalid_argument("estimate_background: no finite pixel in the region");
+  if (v.empty()) throw std::invalid_argument("no finite pixel in the background region");
 
   // Sort once; every clipped sample is then a range [lo, hi) of v, with its
   // median read off directly and its mean and variance from prefix sums

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "convert.h"
+#include "starsim/core/limits.h"
 #include "scenario_source.h"
 #include "starsim/analysis/centroid_factory.h"
 #include "starsim/experiments/microstep_scenario.h"
@@ -26,9 +27,15 @@ struct PyScene {
 
 Window window_of(const PyScene& s, const WindowArg& w) {
   const Window frame = s.scene->frame();
-  if (!w) return frame;
+  if (!w) {
+    starsim::scene::check_frame_memory(s.scenario);  // as `starsim render` checks it
+    return frame;
+  }
   const auto [x0, y0, ww, hh] = *w;
   const Window out{x0, y0, ww, hh};
+  if (ww > 0 && hh > 0)
+    starsim::check_memory(40.0 * double(ww) * double(hh), s.scenario.frame_where,
+                          "a " + std::to_string(ww) + " x " + std::to_string(hh) + " px window");
   if (ww <= 0 || hh <= 0 || out.intersect(frame) != out)
     throw py::value_error("window (x0, y0, width, height) = (" + std::to_string(x0) + ", " + std::to_string(y0) +
                           ", " + std::to_string(ww) + ", " + std::to_string(hh) + ") must be non-empty and inside the " +
@@ -38,9 +45,7 @@ Window window_of(const PyScene& s, const WindowArg& w) {
 
 std::uint64_t seed_of(const PyScene& s, const py::handle& seed) {
   if (seed.is_none()) return s.scenario.seed;
-  const long long v = seed.cast<long long>();
-  if (v < 0) throw py::value_error("seed: must be 0..2^63-1");
-  return std::uint64_t(v);
+  return seed_value(seed);
 }
 
 // The camera's noise in DN for the centroiders, as the centroider JSON form's "noise".

@@ -24,8 +24,20 @@ py::array_t<double> to_array(std::vector<double>&& v) {
 py::array_t<double> to_array(const std::vector<double>& v) { return to_array(std::vector<double>(v)); }
 
 namespace {
+// forcecast would keep only the real part of a complex array (and turn text
+// into NaN-free garbage): such arrays are refused by their kind.
+void refuse_non_real(const py::handle& h, const char* what) {
+  if (!py::isinstance<py::array>(h)) return;
+  const char kind = py::reinterpret_borrow<py::array>(h).dtype().kind();
+  if (kind == 'c')
+    throw py::type_error(std::string(what) + ": a complex array has no pixel values: give its real part or its abs()");
+  if (kind != 'f' && kind != 'i' && kind != 'u' && kind != 'b')
+    throw py::type_error(std::string(what) + ": expected an array of numbers, got dtype kind '" + kind + "'");
+}
+
 template <class T>
 starsim::Image<T> to_image(const py::handle& h, int ox, int oy, const char* what) {
+  refuse_non_real(h, what);
   auto a = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(h);
   if (!a) throw py::type_error(std::string(what) + ": expected a 2-D array of numbers");
   if (a.ndim() != 2)
@@ -42,6 +54,7 @@ starsim::ImageF to_image_f(const py::handle& a, int ox, int oy, const char* what
 starsim::ImageD to_image_d(const py::handle& a, int ox, int oy, const char* what) { return to_image<double>(a, ox, oy, what); }
 
 std::vector<double> to_vector(const py::handle& h, const char* what) {
+  refuse_non_real(h, what);
   auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(h);
   if (!a) throw py::type_error(std::string(what) + ": expected a sequence of numbers");
   if (a.ndim() > 1) throw py::value_error(std::string(what) + ": expected a 1-D sequence");
@@ -314,5 +327,15 @@ ThreadLimit::ThreadLimit(const py::handle& threads) : impl_(std::make_unique<Thr
   if (n > 0) impl_->control.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(n));
 }
 ThreadLimit::~ThreadLimit() = default;
+
+std::uint64_t seed_value(const py::handle& seed) {
+  if (!py::isinstance<py::int_>(seed) || py::isinstance<py::bool_>(seed))
+    throw py::type_error("seed: an int is expected, not " + type_name(seed));
+  const py::int_ v = py::reinterpret_borrow<py::int_>(seed);
+  const py::int_ max(std::int64_t(9223372036854775807LL));
+  if (v.attr("__lt__")(py::int_(0)).cast<bool>() || v.attr("__gt__")(max).cast<bool>())
+    throw starsim::InputError("seed: must be in 0..9223372036854775807, got " + py::repr(v).cast<std::string>());
+  return v.cast<std::uint64_t>();
+}
 
 }  // namespace pystarsim

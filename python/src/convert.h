@@ -52,7 +52,11 @@ toml::table to_toml_table(const py::handle& d, const std::string& source);
 std::string to_toml_value_text(const py::handle& v, const std::string& key);
 py::object from_toml(const toml::node& n);
 
-nlohmann::json to_json(const py::handle& v, int depth = 0);  // InputError deeper than kMaxJsonDepth
+nlohmann::json to_json(const py::handle& v, int depth = 0);
+
+// A seed keyword: a Python int in 0..2^63-1 (the range of scene.seed);
+// InputError with the loader's wording otherwise, TypeError for a non-int.
+std::uint64_t seed_value(const py::handle& seed);  // InputError deeper than kMaxJsonDepth
 py::object from_json(const nlohmann::json& j);
 
 // set={"psf.sigma_px": 0.5}, unset=["microstep.electrons"] -> overrides (unsets first, as the CLI).

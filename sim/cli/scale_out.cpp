@@ -267,6 +267,14 @@ int merge(const std::vector<std::string>& dirs_given, const std::string& out_giv
     const Studies st = of_sweep(plan);
     check_same(st);
     auto tasks = collect_shards(set, st.plans);
+    // The merged folder is the local run's, byte for byte: it records that run's command line.
+    std::vector<std::string> line{"starsim", "sweep", job.files[0]};
+    for (const auto& o : job.overrides) {
+      const std::size_t sp = o.find(' ');
+      line.push_back(o.substr(0, sp));
+      line.push_back(o.substr(sp + 1));
+    }
+    io::set_recorded_command_line(line);
     io::OutputDir folder(out, {force, "sweep"});
     const std::string summary = commit_sweep(plan, tasks[0], folder);
     console.out(summary);

@@ -16,6 +16,9 @@
                 name the run's path, never the hidden staging folder
   readers       lenient-reader cases: negative or inconsistent values refused
                 with the file, line and key
+  plots         under address-space limits from 150 to 400 MB a run with plots
+                exits 0, or 1 with one line about the plots, never a signal
+                (fontconfig used to crash); nothing is left behind
 
 usage: hardening_checks.py STARSIM_CLI SOURCE_DIR WORK_DIR [TEST ...]
 """
@@ -43,10 +46,12 @@ linspace = [0.5, 1.0, 6]
 """
 
 
-def run(args, cwd, fsize_kib=None, timeout=600):
+def run(args, cwd, fsize_kib=None, timeout=600, as_kib=None):
     def limit():
         if fsize_kib is not None:
             resource.setrlimit(resource.RLIMIT_FSIZE, (fsize_kib * 1024, fsize_kib * 1024))
+        if as_kib is not None:
+            resource.setrlimit(resource.RLIMIT_AS, (as_kib * 1024, as_kib * 1024))
     return subprocess.run([CLI] + [str(a) for a in args], cwd=cwd, capture_output=True, text=True,
                           timeout=timeout, preexec_fn=limit, stdin=subprocess.DEVNULL)
 
@@ -234,8 +239,25 @@ def test_readers():
     print(f"readers: {refused} of {tried} lenient-reader cases refused with file and key")
 
 
+def test_plots():
+    d = os.path.join(WORK, "plots")
+    os.makedirs(d)
+    tried = clean = 0
+    for v in range(150000, 400001, 25000):
+        for rep in range(2):
+            r = run(["microstep", "--out", "m", "-q"], d, as_kib=v)
+            tried += 1
+            ok = r.returncode == 0 or (r.returncode in (1, 2) and len(r.stderr.strip().splitlines()) == 1)
+            check(ok, f"plots: ulimit -v {v}: exit {r.returncode}: {r.stderr[-300:]!r}")
+            left = [p for p in os.listdir(d) if p.startswith(".")]
+            check(left == [], f"plots: ulimit -v {v}: left {left}")
+            clean += ok
+            shutil.rmtree(os.path.join(d, "m"), ignore_errors=True)
+    print(f"plots: {clean} of {tried} runs under address-space limits ended with exit 0 or one error line")
+
+
 TESTS = {"task_fault": test_task_fault, "inputs": test_inputs, "record": test_record, "names": test_names,
-         "readers": test_readers}
+         "readers": test_readers, "plots": test_plots}
 
 
 def main():

@@ -126,3 +126,34 @@ except Exception as e:
     assert latency < 10, latency
     assert not out.exists()
     assert not list(tmp_path.glob(".run*"))
+
+
+def test_arrays_coordinates_and_seeds_are_checked_as_the_library_checks_them():
+    import numpy as np
+    c = ps.Centroider("cog")
+    with pytest.raises(TypeError, match="complex"):
+        c.centroid(np.ones((8, 8), dtype=complex))
+    with pytest.raises(TypeError, match="array of numbers"):
+        c.centroid(np.array([["a", "b"], ["c", "d"]]))
+    with pytest.raises(ValueError, match="2\\^29"):
+        ps.square_window(2**31 - 1, 0, 3)
+    with pytest.raises(ValueError, match="2\\^28"):
+        ps.square_window(0, 0, 2**30)
+    psf = ps.Psf({"model": "gaussian", "sigma_px": 1.0})
+    with pytest.raises(ValueError, match="2\\^30"):
+        psf.pixels(0.0, 0.0, (4, 4), origin=(2**31 - 2, 0))
+    scene = ps.Scene(ps.Scenario.default("render"))
+    with pytest.raises(ps.InputError, match="0..9223372036854775807"):
+        scene.render(seed=2**63)
+    with pytest.raises(ps.InputError, match="0..9223372036854775807"):
+        scene.render(seed=-1)
+    with pytest.raises(TypeError, match="seed"):
+        scene.render(seed=1.5)
+
+
+def test_a_frame_too_large_for_memory_is_refused_before_it_is_allocated():
+    big = ps.Scene(ps.Scenario.default("render").with_set({"camera.width_px": 60000, "camera.height_px": 60000}))
+    with pytest.raises(ps.InputError, match="px frame needs about"):
+        big.render()
+    with pytest.raises(ps.InputError, match="px frame needs about"):
+        big.expected_electrons()

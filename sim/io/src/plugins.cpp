@@ -1,10 +1,12 @@
 // Plugin search paths (plugins.h) and the SVG plugin's front end (svg_raster.h).
 #include "plugins.h"
 
+#include <atomic>
 #include <cstdlib>
 #include <mutex>
 
 #include "starsim/core/error.h"
+#include "starsim/core/limits.h"
 #include "starsim/io/svg_raster.h"
 
 namespace fs = std::filesystem;
@@ -22,7 +24,19 @@ std::vector<fs::path> plugin_candidates(const PluginPaths& p) {
   return c;
 }
 
+// Address space librsvg, pango and fontconfig take for the first plot beyond
+// what the run already holds (their libraries, font caches and pango's
+// threads: 130-215 MB measured on Debian 12; runs with less crashed or
+// aborted inside fontconfig now and then). Later plots reuse them.
+constexpr double kFirstPlotBytes = 170.0 * (1 << 20);
+
 std::vector<unsigned char> svg_to_png(std::string_view svg, double scale) {
+  static std::atomic<bool> rendered{false};
+  if (!rendered) {
+    if (const std::string m = memory_excess(kFirstPlotBytes, "rendering PNG plots (librsvg, fontconfig)", 1.0);
+        !m.empty())
+      throw OutputError("plots: " + m + ": raise the limit");
+  }
   static const svg_plugin::Api* api = nullptr;
   static std::string why;
   static std::once_flag once;
@@ -34,7 +48,9 @@ std::vector<unsigned char> svg_to_png(std::string_view svg, double scale) {
   if (!api)
     throw OutputError("PNG plots need starsim's SVG plugin libstarsim_svg.so, which could not be loaded (" + why +
                       "): reinstall starsim, or set STARSIM_SVG_PLUGIN to its path");
-  return api->svg_to_png(svg, scale);
+  std::vector<unsigned char> png = api->svg_to_png(svg, scale);
+  rendered = true;
+  return png;
 }
 
 }  // namespace starsim::io

@@ -444,6 +444,7 @@ Baseline parse_baseline(const std::string& text, const std::string& file) {
     row.axis = need(r, "axis");
     row.method = need(r, "method");
     row.metric = need(r, "metric");
+    if (!is_metric(row.metric)) r.fail("metric", "'" + row.metric + "' is not a metric (" + metric_list() + ")");
     row.unit = need(r, "unit");
     const auto num = [&](const char* key) {  // nan allowed: a metric undefined at this point
       const auto v = r.opt_real(key);
@@ -453,6 +454,14 @@ Baseline parse_baseline(const std::string& text, const std::string& file) {
     row.mean = num("mean");
     row.stderr_ = num("stderr");
     row.n = r.get_int_in("n", 0, 0, 1000);
+    // Consistency: a standard error is >= 0; a mean needs replicates (n = 0: both nan); a
+    // standard error needs two of them.
+    if (!std::isnan(row.stderr_) && !(row.stderr_ >= 0 && std::isfinite(row.stderr_)))
+      r.fail("stderr", "must be >= 0 and finite, or nan");
+    if (std::isinf(row.mean)) r.fail("mean", "must be finite, or nan");
+    if (row.n == 0 && !std::isnan(row.mean)) r.fail("n", "is 0 beside a mean: a mean needs n >= 1 (or mean = nan)");
+    if (row.n < 2 && std::isfinite(row.stderr_) && row.stderr_ > 0)
+      r.fail("n", "is " + std::to_string(row.n) + " beside a standard error: one needs n >= 2");
     const std::string k = row.point + '\0' + row.run + '\0' + row.axis + '\0' + row.method + '\0' + row.metric;
     if (!seen.insert(k).second) r.fail("metric", "this number is listed twice");
     b.rows.push_back(std::move(row));

@@ -288,8 +288,12 @@ ShardSet open_shards(const std::vector<std::string>& dirs, const std::string& ve
                        first_difference(set.job, h.job));
     }
     const auto [it, fresh] = by_index.emplace(h.shard.index, f);
-    if (!fresh && fs::weakly_canonical(it->second) != fs::weakly_canonical(f))
-      throw InputError(f.string() + ": shard " + h.shard.text() + " given twice (also " + it->second.string() + ")");
+    if (!fresh) {
+      std::error_code ec;
+      const bool same = fs::equivalent(it->second, f, ec);  // device and inode
+      throw InputError(f.string() + ": shard " + h.shard.text() + " given twice" +
+                       (same ? " (the same folder)" : " (also " + it->second.string() + ")"));
+    }
   }
   std::vector<std::string> absent;
   for (std::size_t k = 1; k <= set.job.shards; ++k) {

@@ -14,6 +14,11 @@
 
 namespace starsim {
 
+// Full-frame pixel coordinates (origins, window corners) lie within
+// +-kMaxCoordinatePx and sizes are at most that, so x0 + width never
+// overflows an int.
+inline constexpr int kMaxCoordinatePx = 1 << 30;
+
 // A rectangle of whole pixels in full-frame coordinates.
 struct Window {
   int x0 = 0, y0 = 0;        // first column / row
@@ -35,7 +40,10 @@ class Image {
   Image() = default;
   Image(int width, int height, T fill = T{}, int origin_x = 0, int origin_y = 0)
       : w_(width), h_(height), ox_(origin_x), oy_(origin_y) {
-    if (width < 0 || height < 0) throw std::invalid_argument("Image: negative size");
+    if (width < 0 || height < 0) throw std::invalid_argument("image: negative size");
+    if (width > kMaxCoordinatePx || height > kMaxCoordinatePx || origin_x < -kMaxCoordinatePx ||
+        origin_x > kMaxCoordinatePx || origin_y < -kMaxCoordinatePx || origin_y > kMaxCoordinatePx)
+      throw std::invalid_argument("image: origin and size must lie within +-2^30 px");
     px_.assign(std::size_t(width) * std::size_t(height), fill);
   }
   explicit Image(const Window& w, T fill = T{}) : Image(w.width, w.height, fill, w.x0, w.y0) {}

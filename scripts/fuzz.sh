@@ -7,7 +7,7 @@
 #   SECONDS_PER_TARGET  fuzzing time of each target (default 15)
 #   BUILD_DIR           build folder (default build-fuzz in the repository root)
 # Environment:
-#   FUZZ_TARGETS   space-separated subset of the targets (default: all five)
+#   FUZZ_TARGETS   space-separated subset of the targets (default: all eleven)
 #   FUZZ_ARGS      extra libFuzzer flags, e.g. "-fork=2 -ignore_crashes=1"
 #   FUZZ_CXX       C++ compiler (default: clang++, else clang++-14)
 #   JOBS           build parallelism (default: nproc)
@@ -27,7 +27,8 @@ BUILD=${2:-build-fuzz}
 [[ $SECONDS_PER_TARGET =~ ^[0-9]+$ ]] || { echo "usage: bash scripts/fuzz.sh [SECONDS_PER_TARGET] [BUILD_DIR]" >&2; exit 2; }
 mkdir -p "$BUILD"
 BUILD=$(cd "$BUILD" && pwd)
-TARGETS=(${FUZZ_TARGETS:-fuzz_scenario fuzz_microstep_scenario fuzz_csv fuzz_json fuzz_bsc})
+TARGETS=(${FUZZ_TARGETS:-fuzz_scenario fuzz_microstep_scenario fuzz_csv fuzz_json fuzz_bsc fuzz_catalogue_csv fuzz_frame
+  fuzz_sweep fuzz_baseline fuzz_calibration fuzz_starmap_scenario})
 JOBS=${JOBS:-$(nproc)}
 
 if [[ -z ${FUZZ_CXX:-} ]]; then
@@ -57,8 +58,9 @@ read -r -a EXTRA <<<"${FUZZ_ARGS:-}"
 
 dict_of() {
   case $1 in
-    fuzz_scenario | fuzz_microstep_scenario) echo "$ROOT/tests/fuzz/toml.dict" ;;
-    fuzz_csv) echo "$ROOT/tests/fuzz/csv.dict" ;;
+    fuzz_scenario | fuzz_microstep_scenario | fuzz_sweep | fuzz_baseline | fuzz_calibration | fuzz_starmap_scenario)
+      echo "$ROOT/tests/fuzz/toml.dict" ;;
+    fuzz_csv | fuzz_catalogue_csv) echo "$ROOT/tests/fuzz/csv.dict" ;;
     fuzz_json) echo "$ROOT/tests/fuzz/json.dict" ;;
   esac
 }

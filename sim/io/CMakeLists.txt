@@ -7,7 +7,7 @@
 # loaded on the first EXR/TIFF frame or PNG read: its ~260 shared libraries would
 # otherwise cost every starsim process about 0.37 s at start.
 starsim_add_module(io
-  SOURCES src/common.cpp src/output_dir.cpp src/oiio_loader.cpp src/fits.cpp
+  SOURCES src/common.cpp src/output_dir.cpp src/oiio_loader.cpp src/png_check.cpp src/fits.cpp
           src/frames.cpp src/csv.cpp src/truth.cpp src/plugins.cpp src/table.cpp src/png_writer.cpp
   PUBLIC_DEPS starsim::core nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::CFITSIO ZLIB::ZLIB ${CMAKE_DL_LIBS})

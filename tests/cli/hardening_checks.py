@@ -227,6 +227,30 @@ def test_readers():
     cases.append((["extract", "r/frame_0000.fits", "--gain", "-5", "--out", "x"], "--gain", "negative gain"))
     os.makedirs(os.path.join(d, "afolder.fits"))
     cases.append((["extract", "afolder.fits", "--out", "x"], "afolder.fits", "a folder as a frame"))
+    os.mkfifo(os.path.join(d, "fifo.fits"))
+    cases.append((["extract", "fifo.fits", "--out", "x"], "fifo.fits", "a FIFO as a frame"))
+    # Damaged PNGs: one line (libpng used to print its own "libpng error:" line too).
+    r = run(["render", "--frames", "1", "--format", "png", "--out", "rp", "-q"], d)
+    with open(os.path.join(d, "rp", "frame_0000.png"), "rb") as f:
+        png = bytearray(f.read())
+    with open(os.path.join(d, "truncated.png"), "wb") as f:
+        f.write(png[: len(png) // 2])
+    png[len(png) // 3] ^= 0xFF
+    with open(os.path.join(d, "damaged.png"), "wb") as f:
+        f.write(png)
+    cases.append((["extract", "truncated.png", "--out", "x"], "truncated.png", "a truncated PNG"))
+    cases.append((["extract", "damaged.png", "--out", "x"], "damaged.png", "a PNG with a damaged byte"))
+    # A FITS frame with a negative GAIN: named, not dropped as "no gain".
+    r = run(["render", "--frames", "1", "--format", "fits", "--out", "rf", "-q"], d)
+    with open(os.path.join(d, "rf", "frame_0000.fits"), "rb") as f:
+        fits = bytearray(f.read())
+    i = fits.find(b"GAIN    =")
+    if i >= 0:
+        fits[i:i + 80] = b"GAIN    =                 -5.0 / e-/ADU".ljust(80)
+        with open(os.path.join(d, "gain.fits"), "wb") as f:
+            f.write(fits)
+        cases.append((["extract", "gain.fits", "--out", "x"], "'GAIN'", "a FITS GAIN of -5"))
+    check(i >= 0, "readers: the rendered FITS has no GAIN card")
     for args, named, what in cases:
         r = run(args, d)
         tried += 1

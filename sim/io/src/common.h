@@ -15,6 +15,10 @@ namespace starsim::io::detail {
 // InputError "p: reason" (one line; p as shown_path(p)).
 [[noreturn]] void fail(const std::filesystem::path& p, const std::string& reason);
 
+// InputError "path: cannot read: not a valid PNG file: why" unless the PNG's
+// structure (chunks, CRCs, zlib stream, row filters) is sound (png_check.cpp).
+void check_png_structure(const std::filesystem::path& path);
+
 // Messages name a run's files by the path they will have (out/raw.csv), not
 // by the hidden staging folder they are written in: show_as(staging, target)
 // registers a staging folder (an empty target removes it); shown_path(p)

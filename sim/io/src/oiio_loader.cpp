@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "common.h"
 #include "oiio_plugin.h"
 #include "plugins.h"
 #include "starsim/core/error.h"
@@ -58,6 +59,9 @@ void write_exr(const fs::path& path, const ImageF& image, const FrameMeta& meta,
 
 FrameFile read_with_oiio(const fs::path& path) { return api().read(path, nullptr, nullptr); }
 FrameFile read_exr(const fs::path& path) { return api().read(path, "openexr", "an EXR"); }
-FrameFile read_png(const fs::path& path) { return api().read(path, "png", "a PNG"); }
+FrameFile read_png(const fs::path& path) {
+  detail::check_png_structure(path);  // damage refused here, before libpng prints its own line
+  return api().read(path, "png", "a PNG");
+}
 
 }  // namespace starsim::io

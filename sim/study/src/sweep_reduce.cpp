@@ -212,10 +212,15 @@ SweepResults reduce_sweep(const SweepPlan& plan, const std::vector<TaskResult>& 
     if (std::abs(d) > 2 * se && std::abs(d) > 0.01 * std::abs(scale)) return d > 0 ? 1 : -1;
     return 0;
   };
-  for (const auto& [slice, pts] : slices) {
+  // (References, not structured bindings: the lambdas below capture them, which clang 14 cannot.)
+  for (const auto& slice_points : slices) {
+    const auto& slice = slice_points.first;
+    const auto& pts = slice_points.second;
     const std::string in = slice.empty() ? "" : " [" + slice + "]";
-    for (const auto& [run, axis] : run_axis_order)
+    for (const auto& run_axis : run_axis_order)
       for (const std::string metric : {"std_dx", "sigma_error"}) {
+        const auto& run = std::get<0>(run_axis);
+        const auto& axis = std::get<1>(run_axis);
         const std::string what = run + " (" + axis + "), " + metric + in;
         auto add = [&](const std::string& kind, const std::string& m, const std::string& other, std::size_t a,
                        std::size_t b, const std::string& text) {

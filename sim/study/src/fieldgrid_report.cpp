@@ -244,7 +244,7 @@ std::string write_fieldgrid_files(const FieldGridResults& r, io::OutputDir& out)
         // improvement in every metric; for the other methods the improvement in the headline metric.
         double top = 0;
         for (const CellResult* c : cells) top = std::max(top, c->metric(m)->before);
-        auto plot = [&](const std::string& file, MapKind kind) {
+        auto plot = [&, &policy = policy, &method = method](const std::string& file, MapKind kind) {  // clang 14
           const std::string svg = heatmap_svg(r, cells, m, policy, method, a, kind, top);
           io::write_text_atomic(out.path("plots/" + file + ".svg"), svg);
           io::write_bytes_atomic(out.path("plots/" + file + ".png"), io::svg_to_png(svg));

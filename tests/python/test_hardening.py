@@ -157,3 +157,46 @@ def test_a_frame_too_large_for_memory_is_refused_before_it_is_allocated():
         big.render()
     with pytest.raises(ps.InputError, match="px frame needs about"):
         big.expected_electrons()
+
+
+SWEEP = """[sweep]
+title = "long"
+base = "builtin:hu2017"
+runs = ["centre_x", "cal_x_uy0125"]
+set = ["microstep.frames_per_position=120"]
+replicates = 4
+
+[[sweep.axis]]
+key = "detector.fill_x"
+linspace = [0.5, 1.0, 24]
+"""
+
+
+def test_ctrl_c_of_a_sweep_is_a_keyboard_interrupt_that_keeps_its_finished_tasks(tmp_path):
+    # It used to crash (the nested micro-step loops were cancelled half done).
+    code = r"""
+import sys, pystarsim as ps
+s = ps.Scenario.from_file(sys.argv[1])
+print("started", flush=True)
+try:
+    ps.run("sweep", s, out=sys.argv[2], progress=False, resume=True)
+    print("finished")
+except KeyboardInterrupt:
+    print("interrupted")
+"""
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(SWEEP)
+    out = tmp_path / "run"
+    for rep in range(3):
+        p = subprocess.Popen([sys.executable, "-c", code, str(sweep), str(out)], stdout=subprocess.PIPE, text=True)
+        assert p.stdout.readline().strip() == "started"
+        time.sleep(1.5 + 0.5 * rep)
+        p.send_signal(signal.SIGINT)
+        stdout, _ = p.communicate(timeout=120)
+        assert p.returncode == 0 and stdout.strip() == "interrupted", (p.returncode, stdout)
+        assert not out.exists()
+        hidden = sorted(x.name for x in tmp_path.glob(".run*"))
+        assert hidden in ([], [".run.starsim-sweep"]), hidden  # only the checkpoints, by the rule
+    r = ps.run("sweep", ps.Scenario.from_file(str(sweep)), out=out, resume=True, progress=False)
+    assert (out / "results.csv").is_file() and r.out == str(out)
+    assert not list(tmp_path.glob(".run*"))

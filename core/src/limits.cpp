@@ -17,6 +17,7 @@
 
 #include "starsim/core/error.h"
 #include "starsim/core/memory_hook.h"
+#include "starsim/core/parallel.h"
 
 namespace starsim {
 namespace {
@@ -209,6 +210,19 @@ std::string read_text_file(const std::filesystem::path& path, std::size_t max_by
   if (n > max_bytes) too_large();
   out.resize(n);
   return out;
+}
+
+int parse_thread_count(const std::string& text, const std::string& label) {
+  std::size_t used = 0;
+  long long n = -1;
+  try {
+    if (!text.empty() && text.find_first_not_of("0123456789") == std::string::npos && text.size() <= 6)
+      n = std::stoll(text, &used);
+  } catch (...) {
+  }
+  if (used != text.size() || n < 0 || n > 1024)
+    throw InputError(label + ": must be an integer in 0..1024 (0 = all cores)");
+  return int(n);
 }
 
 }  // namespace starsim

@@ -240,9 +240,10 @@ std::string run_into(const std::string& command, Source src, const std::string& 
     starsim::experiments::MicrostepOptions o;
     o.force = force;
     o.monitor = monitor;
-    if (!opt("frames_format").is_none()) o.frames_format = opt("frames_format").cast<std::string>();
-    if (!o.frames_format.empty() && o.frames_format != "fits" && o.frames_format != "png" && o.frames_format != "exr")
-      throw starsim::InputError("frames_format: '" + o.frames_format + "' is not one of fits, png, exr");
+    if (!opt("frames_format").is_none()) {
+      o.frames_format = option_text("frames_format", opt("frames_format"));
+      starsim::experiments::check_frames_format(o.frames_format, "frames_format=" + o.frames_format);
+    }
     const auto s = load_microstep(src);
     py::gil_scoped_release nogil;
     return starsim::experiments::run_microstep(s, out_dir, o);

@@ -13,6 +13,7 @@
 
 #include "starsim/core/error.h"
 #include "starsim/core/limits.h"
+#include "starsim/core/parallel.h"
 
 namespace pystarsim {
 
@@ -322,8 +323,9 @@ struct ThreadLimitImpl {
 };
 ThreadLimit::ThreadLimit(const py::handle& threads) : impl_(std::make_unique<ThreadLimitImpl>()) {
   if (threads.is_none()) return;
-  const long n = threads.cast<long>();
-  if (n < 0 || n > 1024) throw py::value_error("threads: must be 0..1024 (0 = all cores), got " + std::to_string(n));
+  // The command line's check and message (--threads), on the value's text.
+  const std::string text = py::isinstance<py::bool_>(threads) ? "bool" : py::str(threads).cast<std::string>();
+  const int n = starsim::parse_thread_count(text, "threads=" + text);
   if (n > 0) impl_->control.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(n));
 }
 ThreadLimit::~ThreadLimit() = default;

@@ -29,6 +29,7 @@
 
 #include "commands.h"
 #include "starsim/core/error.h"
+#include "starsim/core/parallel.h"
 #include "starsim/attitude/attitude_mc.h"
 #include "starsim/calibrate/calibrate.h"
 #include "starsim/experiments/compensate.h"
@@ -176,10 +177,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   int threads = 0;
+  std::string threads_text;  // checked by starsim::parse_thread_count, as pystarsim's threads=
   bool quiet = false, verbose = false;
   auto common = [&](CLI::App* a) {
-    a->add_option("--threads", threads, "worker threads (0 = all cores); results do not depend on it")
-        ->check(CLI::Range(0, 1024));
+    a->add_option("--threads", threads_text, "worker threads 0..1024 (0 = all cores); results do not depend on it");
     a->add_flag("-q,--quiet", quiet, "only errors and warnings on stderr, nothing on stdout");
     a->add_flag("-v,--verbose", verbose, "timings on stderr");
   };
@@ -228,8 +229,7 @@ int main(int argc, char** argv) {
   std::string micro_frames;
   micro->add_option("--frames", micro_frames,
                     "also write every simulated run's frames (fits, png or exr) as frames_csv input: "
-                    "frames/RUN/angles.csv and the images")
-      ->check(CLI::IsMember({"fits", "png", "exr"}));
+                    "frames/RUN/angles.csv and the images");
   set_option(micro);
   common(micro);
 
@@ -403,6 +403,14 @@ int main(int argc, char** argv) {
   }
 
   starsim::io::set_recorded_command_line(starsim::io::result_changing_arguments(argc, argv));
+  try {
+    if (!threads_text.empty()) threads = starsim::parse_thread_count(threads_text, "--threads " + threads_text);
+    if (*micro && !micro_frames.empty())
+      starsim::experiments::check_frames_format(micro_frames, "--frames " + micro_frames);
+  } catch (const starsim::InputError& e) {
+    std::cerr << "starsim: error: " << one_line(e.what()) << "\n";
+    return 2;
+  }
   Console console(quiet, verbose);
   auto out = [&](const std::string& text) {
     if (!quiet) std::cout << text << std::flush;

@@ -40,7 +40,25 @@ def test_every_key_option_is_refused_alike_by_the_command_line_and_python(cli, t
             assert "key '%s'" % key in line or "empty entry" in line, line
             assert not (tmp_path / "cli").exists() and not (tmp_path / "py").exists()
             tried += 1
-    assert tried >= 30
+    # The options every command has, and microstep's frames format.
+    for command in ("render", "microstep", "starmap", "attitude", "fieldgrid"):
+        for v in [-1, 1025, 2**70, "abc", 2.5]:
+            rc, _, err = run_cli(cli, command, "--threads", cli_text(v), "--out", tmp_path / "cli", check=False)
+            assert rc == 2, (command, v, err)
+            line = [l for l in err.splitlines() if l.startswith("starsim: error: ")][-1][len("starsim: error: "):]
+            with pytest.raises(ps.InputError) as e:
+                ps.run(command, out=tmp_path / "py", threads=v)
+            assert after_origin(str(e.value)) == after_origin(line), (command, v)
+            tried += 1
+    for v in ["bmp", "FITS", "fits,png"]:
+        rc, _, err = run_cli(cli, "microstep", "--frames", v, "--out", tmp_path / "cli", check=False)
+        line = [l for l in err.splitlines() if l.startswith("starsim: error: ")][-1][len("starsim: error: "):]
+        with pytest.raises(ps.InputError) as e:
+            ps.run("microstep", out=tmp_path / "py", frames_format=v)
+        assert rc == 2 and after_origin(str(e.value)) == after_origin(line), (v, line, str(e.value))
+        tried += 1
+    assert not (tmp_path / "cli").exists() and not (tmp_path / "py").exists()
+    assert tried >= 60
 
 
 def test_python_options_are_recorded_as_the_command_line_records_them(tmp_path):

@@ -685,7 +685,12 @@ std::string write_microstep_files(const MicrostepResults& r, io::OutputDir& out)
   return md;
 }
 
+void check_frames_format(const std::string& v, const std::string& label) {
+  if (v != "fits" && v != "png" && v != "exr") throw InputError(label + ": '" + v + "' is not one of fits, png, exr");
+}
+
 std::string run_microstep(const MicrostepScenario& s, const std::string& out_dir, const MicrostepOptions& options) {
+  if (!options.frames_format.empty()) check_frames_format(options.frames_format, "frames format");
   // The output folder is locked and checked before the (long) measurement.
   io::OutputDir out(out_dir, {options.force, "microstep"});
   const MicrostepResults r = compute_microstep(s, options.monitor);

@@ -18,8 +18,14 @@
 
 #include <concepts>
 #include <stdexcept>
+#include <string>
 
 namespace starsim {
+
+// Worker threads as a front end's option gives them (`--threads N`,
+// pystarsim's threads=N): an integer in 0..1024, 0 = all cores. InputError
+// "<label>: must be an integer in 0..1024 (0 = all cores)" otherwise.
+int parse_thread_count(const std::string& text, const std::string& label);
 
 // A parallel loop was cancelled because a sibling task failed.
 class Cancelled : public std::runtime_error {

@@ -56,6 +56,10 @@ struct MicrostepOptions {
   // as frames_csv input, frames/RUN/angles.csv + images (write_run_frames).
   std::string frames_format;
 };
+// InputError "<label>: 'v' is not one of fits, png, exr" unless `v` is a
+// frames format (MicrostepOptions::frames_format; every front end checks it here).
+void check_frames_format(const std::string& v, const std::string& label);
+
 // Locks out_dir, runs compute_microstep, writes the files, commits; returns
 // microstep_summary() (what `starsim microstep` prints).
 std::string run_microstep(const MicrostepScenario& s, const std::string& out_dir, const MicrostepOptions& options = {});

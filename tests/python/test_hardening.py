@@ -126,7 +126,7 @@ try:
     ps.run("calibrate", s, out=sys.argv[2], progress=False)
     print("finished")
 except KeyboardInterrupt:
-    print("interrupted")
+    print("interrupted %.6f" % time.time())
 except Exception as e:
     print("raised %s: %s" % (type(e).__name__, e))
 """
@@ -136,12 +136,13 @@ except Exception as e:
     p = subprocess.Popen([sys.executable, "-c", code, str(cal), str(out)], stdout=subprocess.PIPE, text=True)
     assert p.stdout.readline().strip() == "started"
     time.sleep(3.0)
-    t = time.perf_counter()
+    t = time.time()
     p.send_signal(signal.SIGINT)
     stdout, _ = p.communicate(timeout=120)
-    latency = time.perf_counter() - t
-    assert stdout.strip() == "interrupted", stdout
-    assert latency < 10, latency
+    m = re.match(r"interrupted ([0-9.]+)$", stdout.strip())
+    assert m, stdout
+    latency = float(m.group(1)) - t
+    assert latency < 0.5, latency  # 8-60 ms measured here
     assert not out.exists()
     assert not list(tmp_path.glob(".run*"))
 

@@ -75,8 +75,9 @@ double metric_of(const io::Table& t, const std::string& run, const std::string& 
 }
 
 // The model's terms of one replicate.
-std::vector<double> replicate_terms(const CalibrationSpec& spec, const experiments::MicrostepScenario& s) {
-  const experiments::MicrostepResults r = experiments::compute_microstep(s);
+std::vector<double> replicate_terms(const CalibrationSpec& spec, const experiments::MicrostepScenario& s,
+                                    const Monitor& heartbeat) {
+  const experiments::MicrostepResults r = experiments::compute_microstep(s, heartbeat);
   const io::Table t = study::task_metrics(s, r);
   std::vector<double> out;
   for (const auto& g : spec.targets) {
@@ -104,7 +105,7 @@ std::string scenario_text_at(const CalibrationSpec& spec, const std::vector<doub
   return scene::to_toml_text(doc);
 }
 
-Evaluation evaluate(const CalibrationSpec& spec, const std::vector<double>& theta) {
+Evaluation evaluate(const CalibrationSpec& spec, const std::vector<double>& theta, const Monitor& heartbeat) {
   Evaluation ev;
   ev.theta = theta;
   std::size_t terms = 0;
@@ -124,7 +125,7 @@ Evaluation evaluate(const CalibrationSpec& spec, const std::vector<double>& thet
       experiments::MicrostepScenario sr = s;
       sr.base.seed = r == 0 ? seed : derive_seed(seed, "replicate=" + std::to_string(r));
       try {
-        reps[r] = replicate_terms(spec, sr);
+        reps[r] = replicate_terms(spec, sr, heartbeat);
       } catch (const InputError& e) {
         errors[r] = e.what();
       }
@@ -206,7 +207,15 @@ struct Context {
   const Evaluation& at(const std::vector<double>& u) {
     auto it = cache.find(u);
     if (it == cache.end()) {
-      it = cache.emplace(u, evaluate(*spec, theta(u))).first;
+      // Inside an evaluation the micro-step runs report their positions as
+      // this evaluation still running: a front end answers Ctrl-C within one
+      // turntable position, not one evaluation.
+      Monitor heartbeat;
+      const std::uint64_t n = result->evaluations, total = std::max<std::uint64_t>(budget, n + 1);
+      heartbeat.on_progress = [m = monitor, n, total](std::string_view, std::uint64_t, std::uint64_t) {
+        m->progress("evaluations", n, total);
+      };
+      it = cache.emplace(u, evaluate(*spec, theta(u), heartbeat)).first;
       ++result->evaluations;
       const double f = it->second.objective;
       // The best point is the optimiser's: the curvature and the slices

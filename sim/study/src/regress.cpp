@@ -374,9 +374,12 @@ SweepPlan plan_regress(const RegressSpec& spec, const std::function<bool(std::si
 Baseline run_study(const RegressSpec& spec, const SweepPlan& plan, const std::string& starsim_version,
                    const Monitor& monitor) {
   if (spec.fieldgrid) return baseline_from_fieldgrid(spec, compute_fieldgrid(*spec.fieldgrid, monitor), starsim_version);
-  const SweepExperiment e(plan, monitor);
   std::atomic<std::uint64_t> done{0};
   const std::uint64_t total = plan.tasks.size();
+  Monitor tasks;  // warnings, and the tasks' positions as a heartbeat of "tasks" (Ctrl-C within a position)
+  tasks.on_warning = monitor.on_warning;
+  tasks.on_progress = [&](std::string_view, std::uint64_t, std::uint64_t) { monitor.progress("tasks", done.load(), total); };
+  const SweepExperiment e(plan, tasks);
   monitor.progress("tasks", 0, total);
   const CommitFn<SweepExperiment> commit = [&](std::size_t, TaskResult&) {
     monitor.progress("tasks", done.fetch_add(1) + 1, total);

@@ -228,8 +228,12 @@ ShardOutcome run_shard(const ShardJob& job, const std::vector<const SweepPlan*>&
   }
   if (outcome.resumed) monitor.note("resumed " + std::to_string(outcome.resumed) + " committed tasks");
 
-  const ShardExperiment experiment(plans, refs, warnings_once(monitor));
   std::atomic<std::uint64_t> done{outcome.resumed};
+  Monitor task_monitor = warnings_once(monitor);  // positions as a heartbeat of "tasks"
+  task_monitor.on_progress = [&](std::string_view, std::uint64_t, std::uint64_t) {
+    monitor.progress("tasks", done.load(), refs.size());
+  };
+  const ShardExperiment experiment(plans, refs, task_monitor);
   monitor.progress("tasks", done.load(), refs.size());
   const CommitFn<ShardExperiment> commit = [&](std::size_t j, TaskResult& r) {
     const auto& ref = experiment.ref(j);

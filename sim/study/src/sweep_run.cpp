@@ -106,9 +106,15 @@ SweepOutcome run_sweep(const SweepPlan& plan, const std::string& out_dir, const 
   }
   if (outcome.tasks_resumed) monitor.note("resumed " + std::to_string(outcome.tasks_resumed) + " finished tasks");
 
-  const SweepExperiment experiment(plan, warnings_once(monitor));
   const std::uint64_t total = plan.tasks.size();
   std::atomic<std::uint64_t> done{outcome.tasks_resumed};
+  // The tasks' own progress (turntable positions) is a heartbeat of the
+  // "tasks" count: a front end answers Ctrl-C within a position, not a task.
+  Monitor task_monitor = warnings_once(monitor);
+  task_monitor.on_progress = [&](std::string_view, std::uint64_t, std::uint64_t) {
+    monitor.progress("tasks", done.load(), total);
+  };
+  const SweepExperiment experiment(plan, task_monitor);
   monitor.progress("tasks", done.load(), total);
   // Commit: the JSON text is the result (reduce reads it back), so a resumed
   // run and an uninterrupted one reduce the same bytes.

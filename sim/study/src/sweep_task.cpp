@@ -125,8 +125,9 @@ TaskResult run_task(const SweepPlan& plan, const SweepTask& task, const Monitor&
   experiments::MicrostepScenario s = plan.points[task.point].scenario;
   s.base.seed = task.seed;
   TaskResult out{Table("task", task_columns()), {}};
-  Monitor inner;  // warnings only: progress is the sweep's
+  Monitor inner;  // warnings, and progress as the sweep's heartbeat (its on_progress, if any)
   inner.on_warning = monitor.on_warning;
+  inner.on_progress = monitor.on_progress;
   experiments::MicrostepResults r;
   try {
     r = experiments::compute_microstep(s, inner);

@@ -122,7 +122,8 @@ struct Evaluation {
   std::string failure;                  // non-empty: the scenario could not be measured here
 };
 // The model at theta (pure: same spec and theta, same numbers, any thread count).
-Evaluation evaluate(const CalibrationSpec& spec, const std::vector<double>& theta);
+// `heartbeat` gets the micro-step runs' progress (a front end checks Ctrl-C there).
+Evaluation evaluate(const CalibrationSpec& spec, const std::vector<double>& theta, const Monitor& heartbeat = {});
 // The scenario text with theta applied (the calibrated scenario file).
 std::string scenario_text_at(const CalibrationSpec& spec, const std::vector<double>& theta);
 

@@ -3,6 +3,8 @@
 #include <OpenImageIO/imageio.h>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <limits>
 
 #include "io_test_util.h"
@@ -220,6 +222,29 @@ TEST_CASE("a truncated PNG is an InputError, not a partial image") {
   fs::copy_file(dir / "full.png", dir / "cut.png");
   fs::resize_file(dir / "cut.png", size / 2);
   CHECK_THAT(input_error([&] { read_frame(dir / "cut.png"); }), Contains("cut.png"));
+}
+
+TEST_CASE("a damaged PNG is refused by its structure with one message, before libpng sees it") {
+  const auto dir = iotest::fresh_dir("damaged_png");
+  write_png(dir / "good.png", iotest::dn_pattern(24, 20, 255), sample_meta(8));
+  std::ifstream in(dir / "good.png", std::ios::binary);
+  const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CHECK_NOTHROW(read_frame(dir / "good.png"));
+  auto refused = [&](const std::string& name, const std::string& bytes, const char* why) {
+    std::ofstream(dir / name, std::ios::binary) << bytes;
+    const std::string msg = input_error([&] { read_frame(dir / name); });
+    CHECK_THAT(msg, Contains(name) && Contains("not a valid PNG file") && Contains(why));
+    CHECK(msg.find('\n') == std::string::npos);
+  };
+  // A chunk length of 2 GB after the IHDR (fuzz_frame's png_chunk_length_2gb:
+  // it used to be allocated and zero-filled before the read failed).
+  std::string huge = good.substr(0, 8 + 25);
+  huge += std::string("\x7f\xff\xff\xf0tEXt", 8) + "abcdef";
+  refused("huge_chunk.png", huge, "truncated");
+  std::string crc = good;
+  crc[8 + 25 + 20] ^= 0x40;  // inside the chunk after IHDR
+  refused("crc.png", crc, "CRC error");
+  refused("nosig.png", "GIF89a" + good.substr(6), "signature");
 }
 
 TEST_CASE("list_frames returns frame files in natural order, skipping hidden and other files") {

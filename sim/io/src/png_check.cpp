@@ -83,6 +83,9 @@ void check_png_structure(const fs::path& path) {
   require_readable_file(path);  // missing, a folder, a FIFO: said as for every format
   std::ifstream f(path, std::ios::binary);
   if (!f) fail(path, "cannot read: the file cannot be opened");
+  std::error_code ec;
+  const std::uintmax_t file_size = fs::file_size(path, ec);
+  if (ec) fail(path, "cannot read: " + ec.message());
   auto damaged = [&](const std::string& why) { fail(path, "cannot read: not a valid PNG file: " + why); };
   unsigned char sig[8];
   static const unsigned char kSig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
@@ -99,6 +102,9 @@ void check_png_structure(const fs::path& path) {
     const std::uint32_t len = be32(head);
     const std::string type(reinterpret_cast<const char*>(head + 4), 4);
     if (len > 0x7fffffffu) damaged("chunk " + std::to_string(k) + " has an impossible length");
+    // Never allocate what the file cannot hold (a damaged length would ask for 2 GB).
+    if (std::uintmax_t(f.tellg()) + len + 4 > file_size)
+      damaged(type + " chunk: the file ends inside it (truncated)");
     for (char c : type)
       if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'))) damaged("chunk " + std::to_string(k) + " has no valid type");
     data.resize(len);

@@ -26,9 +26,9 @@ std::vector<fs::path> plugin_candidates(const PluginPaths& p) {
 
 // Address space librsvg, pango and fontconfig take for the first plot beyond
 // what the run already holds (their libraries, font caches and pango's
-// threads: 130-215 MB measured on Debian 12; runs with less crashed or
-// aborted inside fontconfig now and then). Later plots reuse them.
-constexpr double kFirstPlotBytes = 170.0 * (1 << 20);
+// threads: up to 215 MB measured on Debian 12; runs with 178 MB free still
+// crashed inside fontconfig now and then). Later plots reuse them.
+constexpr double kFirstPlotBytes = 240.0 * (1 << 20);
 
 std::vector<unsigned char> svg_to_png(std::string_view svg, double scale) {
   static std::atomic<bool> rendered{false};

@@ -26,20 +26,6 @@ std::string frame_file_name(int f, const char* suffix) {
   return buf;
 }
 
-std::vector<std::string> frame_formats(const std::vector<std::string>& given,
-                                       const std::vector<std::string>& scenario_formats) {
-  std::vector<std::string> formats = given.empty() ? scenario_formats : given;
-  if (formats.empty()) throw InputError("--format: give at least one of exr, png, fits");
-  for (std::size_t i = 0; i < formats.size(); ++i) {
-    const auto& f = formats[i];
-    if (f != "exr" && f != "png" && f != "fits")
-      throw InputError("--format: '" + f + "' is not one of exr, png, fits");
-    if (std::find(formats.begin(), formats.begin() + std::ptrdiff_t(i), f) != formats.begin() + std::ptrdiff_t(i))
-      throw InputError("--format: '" + f + "' is listed twice");
-  }
-  return formats;
-}
-
 RenderExperiment::RenderExperiment(const Scene& scene, int frames, std::uint64_t seed)
     : scene_(scene), frames_(frames), seed_(seed) {
   if (frames > 1) patterns_ = scene.detector().fixed_pattern(seed, scene.frame());
@@ -75,7 +61,7 @@ static_assert(Experiment<RenderExperiment>);
 
 std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt) {
   if (opt.out_dir.empty()) throw InputError("--out: an output folder is required");
-  const std::vector<std::string> formats = frame_formats({}, scenario.output.formats);
+  const std::vector<std::string>& formats = scenario.output.formats;  // checked by the loader
   const int frames = scenario.frames;
   const std::uint64_t seed = scenario.seed;
 

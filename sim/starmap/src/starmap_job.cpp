@@ -80,7 +80,7 @@ io::Table attitude_table() {
 
 std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
   if (opt.out_dir.empty()) throw InputError("--out: an output folder is required");
-  const std::vector<std::string> formats = render::frame_formats({}, s.base.output.formats);
+  const std::vector<std::string>& formats = s.base.output.formats;  // checked by the loader
   const int frames = s.base.frames;
   const std::uint64_t seed = s.base.seed;
 

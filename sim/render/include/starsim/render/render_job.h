@@ -48,10 +48,6 @@ class RenderExperiment {
 
 // "frame_0003" + suffix (".fits", "_quicklook.png", ...): the frame files of every driver.
 std::string frame_file_name(int frame, const char* suffix);
-// The formats to write: `given` (--format) or else the scenario's, each one of
-// exr, png, fits, at least one and none twice (InputError naming --format).
-std::vector<std::string> frame_formats(const std::vector<std::string>& given,
-                                       const std::vector<std::string>& scenario_formats);
 
 // Runs the job; returns a short human-readable summary. InputError on bad
 // input, OutputError when a file cannot be written (io/output_dir.h). The

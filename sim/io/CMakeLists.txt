@@ -1,7 +1,7 @@
 # io: frame files (EXR/TIFF and PNG reading via OpenImageIO, PNG writing with
 # zlib, FITS via CFITSIO), truth
 # tables, CSV reading, result tables (JSON/CSV round trips), atomic output,
-# SVG -> PNG (librsvg, in a plugin). Depends on core only.
+# SVG -> PNG (librsvg, in a renderer process). Depends on core only.
 #
 # OpenImageIO lives in a plugin, libstarsim_oiio.so (src/oiio_plugin.h),
 # loaded on the first EXR/TIFF frame or PNG read: its ~260 shared libraries would
@@ -19,21 +19,24 @@ target_link_libraries(starsim_oiio PRIVATE starsim::core OpenImageIO::OpenImageI
 target_compile_definitions(starsim_oiio PRIVATE STARSIM_VERSION="${PROJECT_VERSION}")
 set_target_properties(starsim_oiio PROPERTIES CXX_VISIBILITY_PRESET hidden PREFIX "lib" OUTPUT_NAME starsim_oiio)
 
-# librsvg (plots: SVG -> PNG) in a second plugin, libstarsim_svg.so: its 49
-# shared libraries would otherwise load with every process.
-add_library(starsim_svg MODULE src/svg_plugin.cpp)
-target_include_directories(starsim_svg PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(starsim_svg PRIVATE starsim::core PkgConfig::RSVG)
+# librsvg (plots: SVG -> PNG) in a renderer process, starsim-svg: its 49
+# shared libraries would otherwise load with every process, and GLib aborts
+# the process it runs in when it cannot create a thread (under a memory limit).
+add_executable(starsim_svg src/svg_renderer.cpp)
+target_link_libraries(starsim_svg PRIVATE PkgConfig::RSVG)
 target_compile_definitions(starsim_svg PRIVATE STARSIM_VERSION="${PROJECT_VERSION}")
-set_target_properties(starsim_svg PROPERTIES CXX_VISIBILITY_PRESET hidden PREFIX "lib" OUTPUT_NAME starsim_svg)
+set_target_properties(starsim_svg PROPERTIES OUTPUT_NAME starsim-svg)
 
 add_dependencies(starsim_io starsim_oiio starsim_svg)
-install(TARGETS starsim_oiio starsim_svg LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/starsim)
-foreach(_p oiio svg)
-  string(TOUPPER ${_p} _P)
-  file(RELATIVE_PATH _from_bindir ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR}/starsim/libstarsim_${_p}.so)
-  target_compile_definitions(starsim_io PRIVATE
-    STARSIM_${_P}_PLUGIN_BUILD="$<TARGET_FILE:starsim_${_p}>"
-    STARSIM_${_P}_PLUGIN_INSTALL="${CMAKE_INSTALL_FULL_LIBDIR}/starsim/libstarsim_${_p}.so"
-    STARSIM_${_P}_PLUGIN_FROM_BINDIR="${_from_bindir}")
-endforeach()
+install(TARGETS starsim_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/starsim)
+install(TARGETS starsim_svg RUNTIME DESTINATION ${CMAKE_INSTALL_LIBDIR}/starsim)
+file(RELATIVE_PATH _from_bindir ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR}/starsim/libstarsim_oiio.so)
+target_compile_definitions(starsim_io PRIVATE
+  STARSIM_OIIO_PLUGIN_BUILD="$<TARGET_FILE:starsim_oiio>"
+  STARSIM_OIIO_PLUGIN_INSTALL="${CMAKE_INSTALL_FULL_LIBDIR}/starsim/libstarsim_oiio.so"
+  STARSIM_OIIO_PLUGIN_FROM_BINDIR="${_from_bindir}")
+file(RELATIVE_PATH _from_bindir ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR}/starsim/starsim-svg)
+target_compile_definitions(starsim_io PRIVATE
+  STARSIM_SVG_RENDERER_BUILD="$<TARGET_FILE:starsim_svg>"
+  STARSIM_SVG_RENDERER_INSTALL="${CMAKE_INSTALL_FULL_LIBDIR}/starsim/starsim-svg"
+  STARSIM_SVG_RENDERER_FROM_BINDIR="${_from_bindir}")

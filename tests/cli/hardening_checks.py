@@ -18,7 +18,9 @@
                 with the file, line and key
   plots         under address-space limits from 150 to 400 MB a run with plots
                 exits 0, or 1 with one line about the plots, never a signal
-                (fontconfig used to crash); nothing is left behind
+                (fontconfig used to crash); nothing is left behind. A renderer
+                that dies mid-plot is one line naming its signal and its last
+                message; one from another build is passed over
 
 usage: hardening_checks.py STARSIM_CLI SOURCE_DIR WORK_DIR [TEST ...]
 """
@@ -46,14 +48,15 @@ linspace = [0.5, 1.0, 6]
 """
 
 
-def run(args, cwd, fsize_kib=None, timeout=600, as_kib=None):
+def run(args, cwd, fsize_kib=None, timeout=600, as_kib=None, env=None):
     def limit():
         if fsize_kib is not None:
             resource.setrlimit(resource.RLIMIT_FSIZE, (fsize_kib * 1024, fsize_kib * 1024))
         if as_kib is not None:
             resource.setrlimit(resource.RLIMIT_AS, (as_kib * 1024, as_kib * 1024))
     return subprocess.run([CLI] + [str(a) for a in args], cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout, preexec_fn=limit, stdin=subprocess.DEVNULL)
+                          timeout=timeout, preexec_fn=limit, stdin=subprocess.DEVNULL,
+                          env=None if env is None else {**os.environ, **env})
 
 
 def one_error_line(r, what):
@@ -278,6 +281,25 @@ def test_plots():
             clean += ok
             shutil.rmtree(os.path.join(d, "m"), ignore_errors=True)
     print(f"plots: {clean} of {tried} runs under address-space limits ended with exit 0 or one error line")
+    # Renderers standing in for starsim-svg (STARSIM_SVG_RENDERER is tried first).
+    version = subprocess.run([CLI, "--version"], capture_output=True, text=True).stdout.split()[-1]
+    hello = f"starsim-svg 2 {version}"
+    dying, other = os.path.join(d, "dying.sh"), os.path.join(d, "other.sh")
+    write(dying, f"#!/bin/sh\nprintf '{hello}\\n'\necho 'renderer: out of luck' >&2\n"
+                  "kill -SEGV $$\n")
+    write(other, "#!/bin/sh\nprintf 'starsim-svg 2 0.0.0-other\\n'\ncat >/dev/null\n")
+    for f in (dying, other):
+        os.chmod(f, 0o755)
+    r = run(["microstep", "--out", "m", "-q"], d, env={"STARSIM_SVG_RENDERER": dying})
+    line = one_error_line(r, "plots: a dying renderer")
+    check(r.returncode == 1 and "signal 11" in line and "renderer: out of luck" in line,
+          f"plots: a dying renderer: exit {r.returncode}: {r.stderr!r}")
+    check(not os.path.exists(os.path.join(d, "m")) and hidden(d, "m") == [],
+          "plots: a dying renderer left output")
+    r = run(["microstep", "--out", "m", "-q"], d, env={"STARSIM_SVG_RENDERER": other})
+    check(r.returncode == 0 and os.path.exists(os.path.join(d, "m", "plots", "table1_centre_edge.png")),
+          f"plots: a renderer of another build was not passed over: exit {r.returncode}: {r.stderr!r}")
+    print("plots: a dying renderer is one error line; one from another build is passed over")
 
 
 TESTS = {"task_fault": test_task_fault, "inputs": test_inputs, "record": test_record, "names": test_names,

@@ -1,9 +1,10 @@
 #pragma once
-// Plugins: shared libraries that io loads with dlopen on first use, so that
-// their large dependency trees are paid for only by the processes that need
-// them. Each exports one function returning its Api (abi and version first).
-//   libstarsim_oiio.so : OpenImageIO (EXR, TIFF, reading PNG)     oiio_plugin.h
-//   libstarsim_svg.so  : librsvg + cairo (plots: SVG -> PNG)      svg_plugin below
+// Plugins: parts with large dependency trees, paid for only by the processes
+// that need them.
+//   libstarsim_oiio.so : OpenImageIO (EXR, TIFF, reading PNG), loaded with
+//                        dlopen on first use; exports its Api   oiio_plugin.h
+//   starsim-svg        : librsvg + cairo (plots: SVG -> PNG), a process
+//                        started on the first plot              svg_protocol.h
 // Where a plugin may be, in order: $ENV; the install layout next to the
 // executable (BINDIR/../LIBDIR/starsim); this build's tree; the configured
 // install prefix. A candidate from another starsim build (ABI or version) is passed over.
@@ -19,16 +20,6 @@
 #endif
 
 namespace starsim::io {
-
-namespace svg_plugin {
-inline constexpr int kAbi = 1;
-struct Api {
-  int abi;
-  const char* version;
-  // PNG bytes of the SVG at its size times `scale` (OutputError on a bad document).
-  std::vector<unsigned char> (*svg_to_png)(std::string_view svg, double scale);
-};
-}  // namespace svg_plugin
 
 struct PluginPaths {
   const char* env;          // environment variable naming the file

@@ -23,6 +23,8 @@ struct Console {
   std::function<void(const std::string&)> out;                  // stdout unless -q
   bool verbose = false;
 };
+// The console on the process's stdout and stderr (terminal.cpp).
+Console terminal_console(bool quiet, bool verbose);
 
 // The command-line overrides as given, in order (unsets first, as main applies them).
 struct OverrideArgs {

@@ -35,6 +35,7 @@ from ._core import (  # noqa: F401  (the public API)
     StarsimWarning,
     __version__,
     analyse,
+    compensation_methods,
     extract,
     fit_fourier2d,
     fit_position_model,
@@ -127,7 +128,8 @@ def run(command: str, scenario: Optional[Scenario] = None, *, out: Optional[os.P
 
 __all__ = [
     "__version__", "COMMANDS", "Centroid", "Centroider", "CorrectionSet", "Detector", "InputError", "Model", "OutputError",
-    "ParamError", "Psf", "Result", "Scenario", "Scene", "Series", "StarsimWarning", "analyse", "extract", "fit_fourier2d",
+    "ParamError", "Psf", "Result", "Scenario", "Scene", "Series", "StarsimWarning", "analyse", "compensation_methods",
+    "extract", "fit_fourier2d",
     "fit_position_model", "fit_step_model", "integrate_step_model", "run", "s_curve_amplitude", "square_window",
     "subpixel", "uncorrected_metrics",
 ]

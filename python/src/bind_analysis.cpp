@@ -10,6 +10,7 @@
 #include "starsim/analysis/centroid_factory.h"
 #include "starsim/analysis/compensation.h"
 #include "starsim/analysis/compensation_fourier2d.h"
+#include "starsim/analysis/compensation_methods.h"
 #include "starsim/analysis/compensation_integrated.h"
 #include "starsim/analysis/compensation_json.h"
 #include "starsim/analysis/compensation_metrics.h"
@@ -420,6 +421,23 @@ correct() removes it. Immutable; JSON round trips are bit-identical.)doc")
       },
       py::arg("runs"), py::arg("harmonics_u") = 3, py::arg("harmonics_v") = 1, py::arg("weighted") = false,
       "Position domain, 2-D: a tensor Fourier series in (UX, UY) (runs need truth and across).");
+  m.def(
+      "compensation_methods",
+      [] {
+        py::list l;
+        for (const auto& c : an::compensation_methods()) {
+          py::dict d;
+          d["name"] = std::string(c.name);
+          d["domain"] = c.domain == an::CompensationDomain::Step       ? "step"
+                        : c.domain == an::CompensationDomain::Position ? "position"
+                                                                       : "plane";
+          d["field_grid"] = c.field_grid;
+          l.append(d);
+        }
+        return l;
+      },
+      "The compensation methods starsim fits, in report order: name, domain ('step': DX against UX; 'position': "
+      "the centroid error; 'plane': DX against (UX, UY)) and whether the field grid fits it per cell.");
   m.def(
       "uncorrected_metrics", [](const an::AxisSeries& s) { return metrics_dict(an::uncorrected_metrics(s)); },
       py::arg("series"), "std(DX), and the position errors when the run has truth.");

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "experiments_test_util.h"
+#include "starsim/analysis/compensation_methods.h"
 #include "starsim/analysis/compensation_json.h"
 #include "starsim/analysis/compensation_metrics.h"
 #include "starsim/core/error.h"
@@ -441,4 +442,35 @@ TEST_CASE("compensation.model evaluates a saved model exactly as the fit it was 
   CHECK_THROWS_WITH(parse_microstep_scenario(text + "\n[compensation]\nmodel = \"missing.json\"\n",
                                              (dir / "m.toml").string(), dir.string()),
                     Catch::Contains("'compensation.model'") && Catch::Contains("missing.json"));
+}
+
+TEST_CASE("every method of the compensation table is fitted by default (or said why not) under its name, and a "
+          "name outside it is refused listing the table",
+          "[microstep][methods]") {
+  const std::string runs =
+      "[[microstep.run]]\nname = \"cal\"\nrole = \"calibration\"\n"
+      "[[microstep.run]]\nname = \"edge\"\ntilt_deg = 8.0\n";
+  const std::string text = small_scenario("positions = 12\nframes_per_position = 3\n", runs);
+  const MicrostepScenario s = parse_microstep_scenario(text, "m.toml");
+  CHECK(s.compensation.methods == analysis::compensation_method_names());
+  const MicrostepResults r = compute_microstep(s);
+  REQUIRE(r.x_models);
+  for (const auto& m : analysis::compensation_methods()) {
+    INFO(m.name);
+    // Fitted, or said why not (fourier2d needs calibration runs at two UY).
+    bool noted = false;
+    for (const auto& n : r.x_models->notes) noted = noted || n.rfind(std::string(m.name) + " ", 0) == 0;
+    CHECK((r.result("edge", analysis::Axis::X, std::string(m.name)) != nullptr || noted));
+    CHECK((m.name != "polynomial" || r.result("edge", analysis::Axis::X, "polynomial")));
+    const auto it = r.x_models->models.find(std::string(m.name));
+    if (it != r.x_models->models.end() && m.domain == analysis::CompensationDomain::Step)
+      CHECK(it->second->method() == std::string(m.name));
+  }
+  // The field grid fits every method but the one derived from one run's fit.
+  CHECK(analysis::compensation_method_names(true) ==
+        std::vector<std::string>{"polynomial", "sine", "fourier", "position", "fourier2d"});
+  const std::string m =
+      error_of([&] { parse_microstep_scenario(text + "\n[compensation]\nmethods = [\"spline\"]\n", "m.toml"); });
+  CHECK(m.find("'spline' is not one of " + analysis::compensation_method_list()) != std::string::npos);
+  CHECK(analysis::compensation_method_list().find("fourier2d") != std::string::npos);
 }

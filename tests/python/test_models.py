@@ -205,3 +205,15 @@ def test_extraction_on_an_array_gives_starsim_extracts_sources(cli, tmp_path):
     assert np.array_equal(src["flags"], [int(r[header.index("flags")]) for r in rows])
     with pytest.raises(ps.ParamError):
         ps.extract(img, k_sigma=-1.0)
+
+
+def test_compensation_methods_are_the_table_the_cli_validates(cli, tmp_path):
+    methods = ps.compensation_methods()
+    names = [m["name"] for m in methods]
+    assert names[:3] == ["polynomial", "sine", "fourier"] and len(set(names)) == len(names)
+    assert {m["domain"] for m in methods} <= {"step", "position", "plane"}
+    assert [m["name"] for m in methods if not m["field_grid"]] == ["integrated"]
+    # The command line refuses a name outside the table, listing exactly the table.
+    rc, _, err = run_cli(cli, "microstep", "--out", tmp_path / "m", "--set", "compensation.methods=[\"spline\"]",
+                         check=False)
+    assert rc == 2 and ("is not one of " + ", ".join(names)) in err

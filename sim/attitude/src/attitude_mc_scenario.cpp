@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "starsim/analysis/compensation_methods.h"
 #include "starsim/attitude/attitude_mc.h"
 #include "starsim/core/error.h"
 #include "starsim/scene/param_table.h"
@@ -12,7 +13,6 @@
 namespace starsim::attitude {
 
 namespace {
-const std::vector<std::string> kModels = {"polynomial", "sine", "fourier", "integrated", "position", "fourier2d"};
 }
 
 AttitudeMcScenario parse_attitude_mc_scenario(const std::string& text, const std::string& file_name,
@@ -34,8 +34,8 @@ AttitudeMcScenario parse_attitude_mc_scenario(const std::string& text, const std
   p.attitudes = int(m.get_int_in("attitudes", p.attitudes, 1, 1000000));
   if (const auto v = m.opt_strings("models")) {
     for (const auto& name : *v)
-      if (std::find(kModels.begin(), kModels.end(), name) == kModels.end())
-        m.fail("models", "'" + name + "' is not one of polynomial, sine, fourier, integrated, position, fourier2d");
+      if (!analysis::find_compensation_method(name))
+        m.fail("models", "'" + name + "' is not one of " + analysis::compensation_method_list());
     std::vector<std::string> seen;
     for (const auto& name : *v) {
       if (std::find(seen.begin(), seen.end(), name) != seen.end()) m.fail("models", "'" + name + "' is listed twice");

@@ -1,6 +1,7 @@
 // Loader of the micro-step scenario sections (microstep_scenario.h): the
 // base scenario comes from scene::parse_scenario_tables on the same parsed
 // document, so root.check_unused() below sees every key of the file.
+#include "starsim/analysis/compensation_methods.h"
 #include "starsim/experiments/microstep_scenario.h"
 
 #include "starsim/analysis/compensation_json.h"
@@ -33,7 +34,6 @@ namespace {
 
 using scene::ParamTable;
 
-const std::vector<std::string> kMethods{"polynomial", "sine", "fourier", "integrated", "position", "fourier2d"};
 
 int int_in(const ParamTable& t, const std::string& key, long long def, long long lo, long long hi) {
   return int(t.get_int_in(key, def, lo, hi));
@@ -298,8 +298,8 @@ CompensationSettings load_compensation(const ParamTable& t, const MicrostepScena
   if (const auto m = t.opt_strings("methods")) {
     std::set<std::string> seen;
     for (const auto& x : *m) {
-      if (std::find(kMethods.begin(), kMethods.end(), x) == kMethods.end())
-        t.fail("methods", "'" + x + "' is not one of polynomial, sine, fourier, integrated, position, fourier2d");
+      if (!analysis::find_compensation_method(x))
+        t.fail("methods", "'" + x + "' is not one of " + analysis::compensation_method_list());
       if (!seen.insert(x).second) t.fail("methods", "'" + x + "' is listed twice");
     }
     if (m->empty() && !t.has("model")) t.fail("methods", "list at least one method (or give a model)");

@@ -1,4 +1,5 @@
 // The field-grid study (fieldgrid.h): scenario, plan, runs, policies, cells.
+#include "starsim/analysis/compensation_methods.h"
 #include "starsim/core/parallel.h"
 #include "starsim/study/fieldgrid.h"
 
@@ -25,7 +26,6 @@ namespace {
 
 using analysis::Axis;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-const std::vector<std::string> kGridMethods{"polynomial", "sine", "fourier", "position", "fourier2d"};
 
 bool position_domain(const std::string& m) { return m == "position" || m == "fourier2d"; }
 
@@ -113,8 +113,8 @@ FieldGridScenario parse_fieldgrid_scenario(const std::string& text, const std::s
   // Methods: the field grid's subset (the micro-step default list includes "integrated").
   if (comp.has("methods")) {
     for (const auto& m : s.ms.compensation.methods)
-      if (std::find(kGridMethods.begin(), kGridMethods.end(), m) == kGridMethods.end())
-        comp.fail("methods", "'" + m + "' is not used by the field grid (use polynomial, sine, fourier, position, fourier2d)");
+      if (const auto* d = analysis::find_compensation_method(m); !d || !d->field_grid)
+        comp.fail("methods", "'" + m + "' is not used by the field grid (use " + analysis::compensation_method_list(true) + ")");
     s.methods = s.ms.compensation.methods;
   } else {
     s.methods = {"polynomial", "sine", "position", "fourier2d"};

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "starsim/analysis/compensation_methods.h"
 #include "starsim/study/sweep_run.h"
 
 namespace starsim::study {
@@ -199,7 +200,7 @@ SweepResults reduce_sweep(const SweepPlan& plan, const std::vector<TaskResult>& 
     for (const auto& r : spec.plot_runs) plotted = plotted || r == std::get<0>(ra);
     if (plotted && run_axes.insert(ra).second) run_axis_order.push_back(ra);
   }
-  std::vector<std::string> methods{"polynomial", "sine", "fourier", "integrated", "position", "fourier2d"};
+  const std::vector<std::string> methods = analysis::compensation_method_names();
   auto get = [&](std::size_t p, const std::string& run, const std::string& axis, const std::string& m,
                  const std::string& metric) {
     const auto it = stats.find({p, run, axis, m, metric});

@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "starsim/analysis/compensation_methods.h"
 #include "starsim/experiments/svg_plot.h"
 #include "starsim/io/svg_raster.h"
 #include "starsim/study/sweep_run.h"
@@ -15,8 +16,13 @@ namespace starsim::study {
 
 namespace {
 
-const std::vector<std::string> kMethods{"none",     "polynomial", "sine", "fourier", "integrated",
-                                        "position", "fourier2d",  "model"};
+// The report's rows: none, every method, then a given model file's.
+const std::vector<std::string> kMethods = [] {
+  std::vector<std::string> m{"none"};
+  for (const auto& n : analysis::compensation_method_names()) m.push_back(n);
+  m.push_back("model");
+  return m;
+}();
 
 const char* colour(const std::string& m) {
   static const std::map<std::string, const char*> c{{"none", "#000000"},     {"polynomial", "#1f77b4"},

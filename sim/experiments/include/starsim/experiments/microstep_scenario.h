@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "starsim/analysis/compensation_methods.h"
 #include "starsim/analysis/centroid_factory.h"
 #include "starsim/analysis/compensation.h"
 #include "starsim/scene/overrides.h"
@@ -128,7 +129,7 @@ struct CompensationSettings {
   int harmonics_v = 1;
   std::string form = "measured";
   std::string reference_x, reference_y;  // run names (empty: none on that axis)
-  std::vector<std::string> methods{"polynomial", "sine", "fourier", "integrated", "position", "fourier2d"};
+  std::vector<std::string> methods = analysis::compensation_method_names();
   std::string model_file;               // `model` (absolute path); methods then ends with "model"
   analysis::ModelPtr model_x, model_y;  // loaded from it, per axis (either may be null)
   bool wants(const std::string& m) const;

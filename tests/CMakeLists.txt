@@ -146,7 +146,7 @@ foreach(_t seed_sensor no_lens noise_only reproducible)
 endforeach()
 
 # `starsim calibrate`: outputs, the calibrated scenario in microstep, reproducible folders.
-foreach(_t outputs reproducible)
+foreach(_t outputs reproducible excluded)
   add_test(NAME "cli: calibrate: ${_t}"
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/calibrate_checks.py $<TARGET_FILE:starsim_cli>
                    ${CMAKE_CURRENT_BINARY_DIR}/cli-work/calibrate-${_t} ${_t})

@@ -9,8 +9,14 @@ usage: calibrate_checks.py STARSIM WORK [CASE ...]
                  replicate: the same seed, the same runs' random numbers);
                  the objective never rises above the best so far.
   reproducible : the folder is byte-identical with --threads 1 and 2.
+  excluded     : a curve target on the lab example's frames (8 bins, two
+                 without a sigma): the bins without a sigma are marked
+                 excluded in targets.csv and calibrate.json with no residual,
+                 the report's chi^2 leaves them out, and the curve plot draws
+                 them as their own series, outside the +-1 sigma band.
 """
 import csv
+import json
 import os
 import subprocess
 import sys
@@ -119,7 +125,53 @@ def test_reproducible():
         check(not d, f"calibration folders differ: {d}")
 
 
-TESTS = {"outputs": test_outputs, "reproducible": test_reproducible}
+LAB = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scenarios", "examples", "lab", "lab.toml")
+
+
+def test_excluded():
+    cal, out = os.path.join(WORK, "curve.toml"), os.path.join(WORK, "curve")
+    write(cal, f"""[calibrate]
+base = "{os.path.abspath(LAB)}"
+replicates = 1
+
+[calibrate.optimizer]
+global = "direct_l"
+global_evaluations = 6
+local = "none"
+
+[[calibrate.parameter]]
+key = "psf.sigma_px"
+min = 0.25
+max = 0.7
+
+[[calibrate.target]]
+name = "centre S-curve"
+run = "centre_x"
+bins = 8
+""")
+    p = subprocess.run([STARSIM, "calibrate", cal, "--out", out, "-q"], capture_output=True, text=True)
+    check(p.returncode == 0, f"curve calibration: {p.stderr.strip()}")
+    if p.returncode:
+        return
+    t = rows(os.path.join(out, "targets.csv"))
+    excluded = [r for r in t if r["excluded"] == "1"]
+    check(len(t) == 8 and len(excluded) >= 1, f"targets.csv: {len(t)} bins, {len(excluded)} excluded")
+    for r in t:
+        no_sigma = r["sigma"] == ""
+        check((r["excluded"] == "1") == no_sigma, f"bin {r['bin']}: excluded {r['excluded']}, sigma '{r['sigma']}'")
+        check((r["residual"] == "") == no_sigma, f"bin {r['bin']}: residual '{r['residual']}' with sigma '{r['sigma']}'")
+    with open(os.path.join(out, "calibrate.json")) as f:
+        terms = json.load(f)["terms"]
+    for term in terms:
+        check(term["excluded"] == (term["residual"] is None), f"calibrate.json: {term}")
+    check(sum(term["excluded"] for term in terms) == len(excluded), "calibrate.json and targets.csv disagree")
+    with open(os.path.join(out, "plots", "curve_centre_S-curve.svg")) as f:
+        svg = f.read()
+    check("excluded from chi^2" in svg, "the curve plot does not mark the excluded bins")
+    print(f"excluded: {len(excluded)} of {len(t)} bins without a sigma, marked excluded with no residual")
+
+
+TESTS = {"outputs": test_outputs, "reproducible": test_reproducible, "excluded": test_excluded}
 
 if __name__ == "__main__":
     sys.exit(run_named(TESTS, WORK, sys.argv[3:]))

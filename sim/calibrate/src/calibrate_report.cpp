@@ -42,6 +42,7 @@ std::string file_part(const std::string& s) {
 struct TermRow {
   std::string target, bin;
   double value, sigma, model, model_se, residual;
+  bool excluded;  // a curve bin the measurement gives no sigma: outside chi^2
 };
 
 std::vector<TermRow> term_rows(const CalibrationSpec& spec, const Evaluation& e) {
@@ -49,14 +50,16 @@ std::vector<TermRow> term_rows(const CalibrationSpec& spec, const Evaluation& e)
   std::size_t k = 0;
   for (const auto& g : spec.targets) {
     if (!g.curve) {
-      rows.push_back({g.name, "", g.value, g.sigma, e.model[k], e.model_se[k], e.residual[k]});
+      rows.push_back({g.name, "", g.value, g.sigma, e.model[k], e.model_se[k], e.residual[k], false});
       ++k;
       continue;
     }
     for (int b = 0; b < g.bins; ++b, ++k) {
       char bin[32];
       std::snprintf(bin, sizeof bin, "%.3f-%.3f", double(b) / g.bins, double(b + 1) / g.bins);
-      rows.push_back({g.name, bin, g.curve_value[b], g.curve_sigma[b], e.model[k], e.model_se[k], e.residual[k]});
+      const bool excluded = !std::isfinite(g.curve_sigma[b]);
+      rows.push_back({g.name, bin, g.curve_value[b], g.curve_sigma[b], e.model[k], e.model_se[k],
+                      excluded ? std::numeric_limits<double>::quiet_NaN() : e.residual[k], excluded});
     }
   }
   return rows;
@@ -102,12 +105,13 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
                             {"model", "", ColumnType::Real},
                             {"model_se", "", ColumnType::Real},
                             {"difference_pct", "%", ColumnType::Real},
-                            {"residual", "", ColumnType::Real}});
+                            {"residual", "", ColumnType::Real},
+                            {"excluded", "", ColumnType::Integer}});
   for (const auto& r : rows)
     targets.add_row({r.target, r.bin, r.value, r.sigma, r.model, r.model_se,
                      r.bin.empty() && r.value != 0 ? 100.0 * (r.model - r.value) / r.value
                                                    : std::numeric_limits<double>::quiet_NaN(),
-                     r.residual});
+                     r.residual, std::int64_t(r.excluded)});
   std::vector<Column> pc{{"evaluation", "", ColumnType::Integer}, {"phase", "", ColumnType::Text}};
   for (const auto& q : spec.parameters) pc.push_back({q.label, "", ColumnType::Real});
   pc.push_back({"objective", "", ColumnType::Real});
@@ -134,7 +138,8 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
   // The calibrated scenario: the base with the best values, its provenance first.
   std::ostringstream cal;
   cal << "# Calibrated by `starsim calibrate " << spec.file << "` (" << spec.title << ") from " << spec.base_file
-      << ",\n# objective chi^2 = " << num(best.objective, 6) << " over " << rows.size() << " terms, "
+      << ",\n# objective chi^2 = " << num(best.objective, 6) << " over "
+      << std::count_if(rows.begin(), rows.end(), [](const TermRow& r) { return !r.excluded; }) << " terms, "
       << res.evaluations << " evaluations, " << spec.replicates << " replicates. Fitted:\n";
   for (std::size_t p = 0; p < P; ++p)
     cal << "#   " << spec.parameters[p].key << " = " << detail::literal(best.theta[p]) << "  (+- "
@@ -192,7 +197,7 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
     double c2 = 0;
     int n = 0;
     for (const auto& r : rows)
-      if (r.target == g.name && !r.bin.empty() && std::isfinite(r.sigma)) c2 += r.residual * r.residual, ++n;
+      if (r.target == g.name && !r.bin.empty() && !r.excluded) c2 += r.residual * r.residual, ++n;
     md << "\nCurve target '" << g.name << "' (run " << g.run << ", " << g.bins << " bins of U" << (g.axis == "x" ? "X" : "Y")
        << "): chi^2 " << num(c2, 4) << " over " << n << " bins (plots/curve_" << file_part(g.name) << ".svg).\n";
   }
@@ -306,7 +311,8 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
     j["terms"].push_back({{"target", r.target}, {"bin", r.bin},
                           {"measured", std::isfinite(r.value) ? nlohmann::json(r.value) : nlohmann::json()},
                           {"model", std::isfinite(r.model) ? nlohmann::json(r.model) : nlohmann::json()},
-                          {"residual", std::isfinite(r.residual) ? nlohmann::json(r.residual) : nlohmann::json()}});
+                          {"residual", std::isfinite(r.residual) ? nlohmann::json(r.residual) : nlohmann::json()},
+                          {"excluded", r.excluded}});
   j["singular_values"] = res.singular_values;
 
   io::write_text_atomic(out.path("parameters.csv"), params.to_csv());
@@ -334,21 +340,28 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
     c.title = "Curve target '" + g.name + "': mean D" + std::string(g.axis == "x" ? "X" : "Y") + " per bin";
     c.x_label = g.axis == "x" ? "UX (px)" : "UY (px)";
     c.y_label = g.axis == "x" ? "DX (px)" : "DY (px)";
-    experiments::PlotSeries meas, model;
+    experiments::PlotSeries meas, excluded, model;
     meas.label = "measured (+- 1 sigma)";
+    excluded.label = "measured, no sigma: excluded from chi^2";
+    excluded.color = "#7f7f7f";
     model.label = "model at the best point";
     model.style = experiments::PlotSeries::Style::Line;
     model.color = "#d62728";
     for (int b = 0; b < g.bins; ++b, ++k) {
       const double u = (b + 0.5) / g.bins;
-      meas.x.push_back(u);
-      meas.y.push_back(g.curve_value[b]);
-      meas.y_lo.push_back(g.curve_value[b] - g.curve_sigma[b]);
-      meas.y_hi.push_back(g.curve_value[b] + g.curve_sigma[b]);
+      if (!std::isfinite(g.curve_sigma[b])) {
+        if (std::isfinite(g.curve_value[b])) excluded.x.push_back(u), excluded.y.push_back(g.curve_value[b]);
+      } else {
+        meas.x.push_back(u);
+        meas.y.push_back(g.curve_value[b]);
+        meas.y_lo.push_back(g.curve_value[b] - g.curve_sigma[b]);
+        meas.y_hi.push_back(g.curve_value[b] + g.curve_sigma[b]);
+      }
       model.x.push_back(u);
       model.y.push_back(best.model[k]);
     }
     c.series = {meas, model};
+    if (!excluded.x.empty()) c.series.push_back(excluded);
     c.x_min = 0;
     c.x_max = 1;
     const std::string svg = experiments::render_svg(c);

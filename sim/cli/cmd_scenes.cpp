@@ -69,11 +69,11 @@ const Registrar microstep{
        a.add_option("scenario", *path,
                     "scenario TOML with a [microstep] section (default: the embedded seed reproduction)");
        a.add_option("--frames", *frames,
-                    "also write every simulated run's frames (fits, png or exr) as frames_csv input: "
-                    "frames/RUN/angles.csv and the images");
+                    "also write every simulated run's frames (" + io::frame_writer_names() +
+                        ") as frames_csv input: frames/RUN/angles.csv and the images");
        return [path, frames](Common& c) {
          if (!frames->empty()) experiments::check_frames_format(*frames, "--frames " + *frames);
-         preload_image_plugin_if(*frames == "exr");
+         preload_image_plugin_if(!frames->empty() && io::frame_writer(*frames, "--frames").image_plugin);
          const auto scn = path->empty() ? experiments::default_microstep_scenario(c.overrides)
                                         : experiments::load_microstep_scenario(*path, c.overrides);
          experiments::MicrostepOptions opt;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 
+#include "starsim/io/frames.h"
 #include "starsim/scene/scenario.h"
 
 namespace starsim::cli {
@@ -47,7 +48,20 @@ void add_scale_options(CLI::App& a, ScaleOut& scale) {
 
 bool writes_exr(const std::optional<std::string>& formats, const std::string& path, const std::string& embedded,
                 const OverrideArgs& ov) {
-  if (formats) return formats->find("exr") != std::string::npos;
+  auto plugin = [](const std::string& name) {
+    const io::FrameWriter* w = io::find_frame_writer(name);
+    return w && w->image_plugin;
+  };
+  if (formats) {  // "png,exr": any that loads the plugin (a name outside the table: the loader refuses it)
+    for (std::size_t b = 0, e; b <= formats->size(); b = e + 1) {
+      e = std::min(formats->find(',', b), formats->size());
+      std::string f = formats->substr(b, e - b);
+      f.erase(0, f.find_first_not_of(' '));
+      f.erase(f.find_last_not_of(' ') + 1);
+      if (plugin(f)) return true;
+    }
+    return false;
+  }
   for (const auto& k : ov.sets)
     if (k.rfind("output.", 0) == 0) return true;
   for (const auto& k : ov.unsets)
@@ -57,7 +71,7 @@ bool writes_exr(const std::optional<std::string>& formats, const std::string& pa
     const toml::array* f = t["output"]["formats"].as_array();
     if (!f) return true;  // the default formats include exr
     for (const auto& e : *f)
-      if (e.value_or(std::string()) == "exr") return true;
+      if (plugin(e.value_or(std::string()))) return true;
     return false;
   } catch (...) {
     return true;

@@ -190,6 +190,29 @@ TEST_CASE("read_frame dispatches on the extension and reads FITS, PNG and EXR to
   CHECK(frame_format("x.tiff") == FrameFormat::Tiff);
 }
 
+TEST_CASE("every frame writer of the table writes a file its extension reads back bit for bit, only EXR keeps "
+          "channels, and an unknown name is refused listing the table") {
+  const auto dir = iotest::fresh_dir("writers");
+  const ImageF dn = iotest::dn_pattern(6, 4, 255);
+  const FrameMeta meta = sample_meta(8);
+  const std::vector<Channel> channels{{"electrons", ImageF(6, 4), "electron"}};
+  CHECK(frame_writer_names() == "exr, png, fits");
+  CHECK(frame_writer_names(",") == "exr,png,fits");
+  for (const FrameWriter& w : frame_writers()) {
+    INFO(w.name);
+    const fs::path p = dir / ("f" + std::string(w.extension));
+    REQUIRE(is_frame_file(p));
+    write_frame(p, dn, meta, w.extra_channels ? std::span<const Channel>(channels) : std::span<const Channel>());
+    CHECK(bit_identical(read_frame(p), dn));
+    CHECK(&frame_writer(w.name, "output.formats") == &w);
+    CHECK(w.image_plugin == (frame_format(p) == FrameFormat::Exr));
+    if (!w.extra_channels) CHECK_THROWS_AS(write_frame(p, dn, meta, channels), std::invalid_argument);
+  }
+  CHECK_FALSE(find_frame_writer("tiff"));
+  CHECK_THAT(input_error([] { frame_writer("jpg", "--frames jpg"); }),
+             Contains("--frames jpg: 'jpg' is not one of exr, png, fits"));
+}
+
 TEST_CASE("unknown extension gives an InputError naming the file and the known extensions") {
   CHECK_THAT(input_error([] { read_frame("frames/shot_001.jpg"); }),
              Contains("frames/shot_001.jpg") && Contains(".fits") && Contains(".exr"));

@@ -325,8 +325,7 @@ MeasuredRun simulate_run(const MicrostepScenario& s, const RunSpec& run, const P
 
 std::filesystem::path write_run_frames(const MicrostepScenario& s, const RunSpec& run,
                                        const std::filesystem::path& folder, const std::string& format) {
-  if (format != "fits" && format != "png" && format != "exr")
-    throw InputError("frame format '" + format + "' is not one of fits, png, exr");
+  const io::FrameWriter& writer = io::frame_writer(format, "frame format");
   const std::vector<TurntablePosition> traj = trajectory(s, run);
   const RunRenderer r(s, run, traj);
   io::OutputDir out(folder);
@@ -351,7 +350,7 @@ std::filesystem::path write_run_frames(const MicrostepScenario& s, const RunSpec
   for (int i = 0; i < int(traj.size()); ++i) {
     r.frames(i, [&](int f, const ImageF& img) {
       char name[64];
-      std::snprintf(name, sizeof name, "p%03d_f%02d.%s", i, f, format.c_str());
+      std::snprintf(name, sizeof name, "p%03d_f%02d%s", i, f, std::string(writer.extension).c_str());
       io::FrameMeta fm = meta;
       fm.frame = std::int64_t(frame_index(s, run, i, f));
       io::write_frame(out.path(name), img, fm);

@@ -13,6 +13,7 @@
 #include "starsim/analysis/compensation_series.h"
 #include "starsim/core/error.h"
 #include "starsim/experiments/svg_plot.h"
+#include "starsim/io/frames.h"
 #include "starsim/io/output_dir.h"
 #include "starsim/io/svg_raster.h"
 #include "starsim/io/table.h"
@@ -686,7 +687,7 @@ std::string write_microstep_files(const MicrostepResults& r, io::OutputDir& out)
 }
 
 void check_frames_format(const std::string& v, const std::string& label) {
-  if (v != "fits" && v != "png" && v != "exr") throw InputError(label + ": '" + v + "' is not one of fits, png, exr");
+  io::frame_writer(v, label);
 }
 
 std::string run_microstep(const MicrostepScenario& s, const std::string& out_dir, const MicrostepOptions& options) {

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "common.h"
+#include "starsim/core/error.h"
 #include "starsim/core/run_inputs.h"
 #include "starsim/io/exr.h"
 #include "starsim/io/fits.h"
@@ -63,6 +64,29 @@ void write_frame(const fs::path& path, const ImageF& image, const FrameMeta& met
     case FrameFormat::Png: return write_png(path, image, meta);
     default: detail::fail(path, "cannot write: TIFF output is not offered (use .exr, .png or .fits)");
   }
+}
+
+const std::vector<FrameWriter>& frame_writers() {
+  static const std::vector<FrameWriter> w{{"exr", ".exr", true, true}, {"png", ".png", false, false},
+                                          {"fits", ".fits", false, false}};
+  return w;
+}
+
+const FrameWriter* find_frame_writer(std::string_view name) {
+  for (const auto& w : frame_writers())
+    if (w.name == name) return &w;
+  return nullptr;
+}
+
+const FrameWriter& frame_writer(std::string_view name, const std::string& label) {
+  if (const FrameWriter* w = find_frame_writer(name)) return *w;
+  throw InputError(label + ": '" + std::string(name) + "' is not one of " + frame_writer_names());
+}
+
+std::string frame_writer_names(std::string_view separator) {
+  std::string s;
+  for (const auto& w : frame_writers()) s += (s.empty() ? "" : std::string(separator)) + std::string(w.name);
+  return s;
 }
 
 bool natural_less(const std::string& a, const std::string& b) {

@@ -66,7 +66,8 @@ std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt
   const std::uint64_t seed = scenario.seed;
 
   // EXR goes through the image plugin: loaded before the memory check, which then counts its libraries.
-  if (std::find(formats.begin(), formats.end(), "exr") != formats.end()) io::preload_image_plugin();
+  for (const auto& f : formats)
+    if (io::frame_writer(f, "output.formats").image_plugin) io::preload_image_plugin();
   scene::check_frame_memory(scenario);
   const Scene scene(scenario);  // validates and builds everything before any file is written
   io::OutputDir out(opt.out_dir, {opt.force, "render"});  // locked and checked before the work
@@ -102,9 +103,9 @@ std::string run_render(const scene::Scenario& scenario, const RenderOptions& opt
     io::FrameMeta m = meta;
     m.frame = int(f);
     for (const auto& fmt : formats) {
-      if (fmt == "exr") io::write_exr(out.path(frame_file_name(int(f), ".exr")), dn, m, channels);
-      if (fmt == "png") io::write_png(out.path(frame_file_name(int(f), ".png")), dn, m);
-      if (fmt == "fits") io::write_fits(out.path(frame_file_name(int(f), ".fits")), dn, m);
+      const io::FrameWriter& w = io::frame_writer(fmt, "output.formats");
+      io::write_frame(out.path(frame_file_name(int(f), std::string(w.extension).c_str())), dn, m,
+                      w.extra_channels ? std::span<const io::Channel>(channels) : std::span<const io::Channel>());
     }
     dn = ImageF();
     opt.monitor.progress("frames", ++written, std::uint64_t(frames));

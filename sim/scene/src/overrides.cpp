@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "starsim/core/error.h"
+#include "starsim/io/frames.h"
 #include "starsim/scene/param_table.h"
 
 namespace starsim::scene {
@@ -207,13 +208,14 @@ std::string to_toml_text(const toml::table& doc) {
 }
 
 const std::vector<KeyOption>& key_options() {
+  static const std::string formats = "comma-separated subset of " + io::frame_writer_names(",");
   static const std::vector<KeyOption> options{
       {"render", "frames", "scene.frames", false, "number of frames"},
       {"render", "seed", "scene.seed", false, "random seed 0..2^63-1"},
-      {"render", "format", "output.formats", true, "comma-separated subset of exr,png,fits"},
+      {"render", "format", "output.formats", true, formats.c_str()},
       {"starmap", "frames", "scene.frames", false, "number of frames"},
       {"starmap", "seed", "scene.seed", false, "random seed 0..2^63-1"},
-      {"starmap", "format", "output.formats", true, "comma-separated subset of exr,png,fits"},
+      {"starmap", "format", "output.formats", true, formats.c_str()},
       {"attitude", "attitudes", "montecarlo.attitudes", false, "random attitudes"},
       {"attitude", "seed", "scene.seed", false, "random seed 0..2^63-1"},
   };

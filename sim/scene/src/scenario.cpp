@@ -416,10 +416,10 @@ Document make_document(const std::string& text, const std::string& file_name, co
 
 void load_output_settings(const ParamTable& o, OutputSettings& out) {
   if (const auto f = o.opt_strings("formats")) {
-    if (f->empty()) o.fail("formats", "list at least one of \"exr\", \"png\", \"fits\"");
+    if (f->empty()) o.fail("formats", "list at least one of " + io::frame_writer_names());
     std::set<std::string> seen;
     for (const auto& x : *f) {
-      if (x != "exr" && x != "png" && x != "fits") o.fail("formats", "'" + x + "' is not one of exr, png, fits");
+      if (!io::find_frame_writer(x)) o.fail("formats", "'" + x + "' is not one of " + io::frame_writer_names());
       if (!seen.insert(x).second) o.fail("formats", "'" + x + "' is listed twice");
     }
     out.formats = *f;

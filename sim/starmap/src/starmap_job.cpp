@@ -85,7 +85,8 @@ std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
   const std::uint64_t seed = s.base.seed;
 
   // EXR goes through the image plugin: loaded before the memory check, which then counts its libraries.
-  if (std::find(formats.begin(), formats.end(), "exr") != formats.end()) io::preload_image_plugin();
+  for (const auto& f : formats)
+    if (io::frame_writer(f, "output.formats").image_plugin) io::preload_image_plugin();
   scene::check_frame_memory(s.base);
   const Starmap map(s);  // the catalogue is read (and refused) before any file is written
   io::OutputDir out(opt.out_dir, {opt.force, "starmap"});
@@ -164,16 +165,14 @@ std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
 
     std::vector<io::Channel> channels;
     for (const auto& fmt : formats) {
-      if (fmt == "exr") {
-        if (s.base.output.electrons_channel && channels.empty())
-          channels.push_back({"electrons",
-                              convert<float>(det.mean_electrons(scene.expected_electrons(base.frame()),
-                                                                s.base.exposure_s, seed, patterns)),
-                              "electron"});
-        io::write_exr(out.path(render::frame_file_name(k, ".exr")), dn, m, channels);
-      }
-      if (fmt == "png") io::write_png(out.path(render::frame_file_name(k, ".png")), dn, m);
-      if (fmt == "fits") io::write_fits(out.path(render::frame_file_name(k, ".fits")), dn, m);
+      const io::FrameWriter& w = io::frame_writer(fmt, "output.formats");
+      if (w.extra_channels && s.base.output.electrons_channel && channels.empty())
+        channels.push_back({"electrons",
+                            convert<float>(det.mean_electrons(scene.expected_electrons(base.frame()),
+                                                              s.base.exposure_s, seed, patterns)),
+                            "electron"});
+      io::write_frame(out.path(render::frame_file_name(k, std::string(w.extension).c_str())), dn, m,
+                      w.extra_channels ? std::span<const io::Channel>(channels) : std::span<const io::Channel>());
     }
     std::vector<Mark> marks;
     std::size_t in = 0;

@@ -56,7 +56,7 @@ struct MicrostepOptions {
   // as frames_csv input, frames/RUN/angles.csv + images (write_run_frames).
   std::string frames_format;
 };
-// InputError "<label>: 'v' is not one of fits, png, exr" unless `v` is a
+// InputError "<label>: 'v' is not one of exr, png, fits" unless `v` is a
 // frames format (MicrostepOptions::frames_format; every front end checks it here).
 void check_frames_format(const std::string& v, const std::string& label);
 

@@ -6,6 +6,8 @@
 // Any other extension is an InputError naming the file and the list above.
 #include <filesystem>
 #include <span>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include "starsim/io/frame.h"
@@ -40,6 +42,28 @@ ImageF read_frame(const std::filesystem::path& path);
 // for EXR (std::invalid_argument otherwise). TIFF writing is not offered.
 void write_frame(const std::filesystem::path& path, const ImageF& image, const FrameMeta& meta,
                  std::span<const Channel> extra = {});
+
+// The formats starsim writes frames in, declared once: the scenario's
+// output.formats, --format, `microstep --frames` and their messages read
+// this table, and every writer of frames goes through write_frame.
+// | name | extension | writer                       | extra channels | loads OpenImageIO |
+// |------|-----------|------------------------------|----------------|-------------------|
+// | exr  | .exr      | exr.h, half or float         | yes            | yes               |
+// | png  | .png      | png.h, 16-bit grey (zlib)    | no             | no                |
+// | fits | .fits     | fits.h, CFITSIO              | no             | no                |
+struct FrameWriter {
+  std::string_view name, extension;
+  bool extra_channels;  // keeps the electrons channel and other planes
+  bool image_plugin;    // writing loads the OpenImageIO plugin
+};
+// In their default order (a scenario's output.formats default).
+const std::vector<FrameWriter>& frame_writers();
+// The writer of that name; nullptr when there is none.
+const FrameWriter* find_frame_writer(std::string_view name);
+// The writer of that name; else InputError "<label>: 'v' is not one of exr, png, fits".
+const FrameWriter& frame_writer(std::string_view name, const std::string& label);
+// "exr, png, fits", for messages and help.
+std::string frame_writer_names(std::string_view separator = ", ");
 
 // The frame files (known extension, regular file, not hidden) directly in
 // `folder`, in natural order: digit runs compare by value, so frame_2 comes

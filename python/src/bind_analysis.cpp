@@ -17,6 +17,7 @@
 #include "starsim/analysis/compensation_series.h"
 #include "starsim/analysis/extract.h"
 #include "starsim/core/error.h"
+#include "starsim/experiments/extract_run.h"
 
 namespace pystarsim {
 
@@ -221,38 +222,7 @@ pystarsim.ParamError naming the key. Immutable and thread-safe.)doc")
           py::gil_scoped_release nogil;
           x = an::extract(img, p);
         }
-        const std::size_t n = x.sources.size();
-        std::vector<double> cx(n), cy(n), sx(n), sy(n), xi(n), yi(n), f(n), fs(n), pk(n), bg(n), rms(n);
-        py::array_t<std::int64_t> id{py::ssize_t(n)}, area{py::ssize_t(n)}, px{py::ssize_t(n)}, py_{py::ssize_t(n)},
-            blob{py::ssize_t(n)};
-        py::array_t<std::uint32_t> flags{py::ssize_t(n)};
-        for (std::size_t i = 0; i < n; ++i) {
-          const auto& s = x.sources[i];
-          cx[i] = s.x, cy[i] = s.y, sx[i] = s.sigma_x, sy[i] = s.sigma_y, xi[i] = s.x_iso, yi[i] = s.y_iso;
-          f[i] = s.flux_dn, fs[i] = s.flux_sigma_dn, pk[i] = s.peak_dn, bg[i] = s.background_dn, rms[i] = s.rms_dn;
-          const auto k = py::ssize_t(i);
-          id.mutable_at(k) = s.id, area.mutable_at(k) = s.area_px, px.mutable_at(k) = s.peak_x;
-          py_.mutable_at(k) = s.peak_y, blob.mutable_at(k) = s.blob, flags.mutable_at(k) = s.flags;
-        }
-        py::dict d;
-        d["id"] = id;
-        d["x"] = to_array(std::move(cx));
-        d["y"] = to_array(std::move(cy));
-        d["sigma_x"] = to_array(std::move(sx));
-        d["sigma_y"] = to_array(std::move(sy));
-        d["x_iso"] = to_array(std::move(xi));
-        d["y_iso"] = to_array(std::move(yi));
-        d["flux_dn"] = to_array(std::move(f));
-        d["flux_sigma_dn"] = to_array(std::move(fs));
-        d["peak_dn"] = to_array(std::move(pk));
-        d["peak_x"] = px;
-        d["peak_y"] = py_;
-        d["area_px"] = area;
-        d["background_dn"] = to_array(std::move(bg));
-        d["rms_dn"] = to_array(std::move(rms));
-        d["blob"] = blob;
-        d["flags"] = flags;
-        return d;
+        return table_columns(starsim::experiments::source_table(x.sources));
       },
       py::arg("image"), py::arg("centroider") = py::none(), py::arg("k_sigma") = 3.0,
       py::arg("threshold_dn") = py::none(), py::arg("filter_fwhm_px") = 2.0, py::arg("box_px") = 64,
@@ -263,8 +233,9 @@ pystarsim.ParamError naming the key. Immutable and thread-safe.)doc")
       "Source extraction from a whole frame, as `starsim extract` (GIL released): mesh background, detection "
       "filter, k_sigma x rms (or a fixed threshold_dn above the background), 8-connected blobs, deblending, "
       "one centroid per source (default a Gaussian fit) with its uncertainty (give gain_e_per_dn for the "
-      "stars' shot noise). The sources, brightest first, as a dict of arrays; flags: 1 saturated, 2 frame "
-      "edge, 4 deblended, 8 neighbour masked, 16 centroid failed.");
+      "stars' shot noise). The sources, brightest first, as a dict of arrays: every column of `starsim extract`'s "
+      "STEM.sources.csv, in its order (id, x, y, sigma_x, sigma_y, x_iso, ..., flags, centroid_flags, flags_text); "
+      "flags: 1 saturated, 2 frame edge, 4 deblended, 8 neighbour masked, 16 centroid failed.");
 
   m.def("square_window", [](int px, int py_, int half) {
         const auto w = an::square_window(px, py_, half);
@@ -428,16 +399,16 @@ correct() removes it. Immutable; JSON round trips are bit-identical.)doc")
         for (const auto& c : an::compensation_methods()) {
           py::dict d;
           d["name"] = std::string(c.name);
-          d["domain"] = c.domain == an::CompensationDomain::Step       ? "step"
-                        : c.domain == an::CompensationDomain::Position ? "position"
-                                                                       : "plane";
+          d["domain"] = c.domain == an::CompensationDomain::Step ? "step" : "position";
+          d["metric"] = std::string(c.metric());
           d["field_grid"] = c.field_grid;
           l.append(d);
         }
         return l;
       },
-      "The compensation methods starsim fits, in report order: name, domain ('step': DX against UX; 'position': "
-      "the centroid error; 'plane': DX against (UX, UY)) and whether the field grid fits it per cell.");
+      "The compensation methods starsim fits, in report order: name, domain ('step': corrects the steps DX; "
+      "'position': corrects each centroid), the metric that judges it (std_dx or sigma_error) and whether the "
+      "field grid fits it per cell.");
   m.def(
       "uncorrected_metrics", [](const an::AxisSeries& s) { return metrics_dict(an::uncorrected_metrics(s)); },
       py::arg("series"), "std(DX), and the position errors when the run has truth.");

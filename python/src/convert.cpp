@@ -24,6 +24,29 @@ py::array_t<double> to_array(std::vector<double>&& v) {
 }
 py::array_t<double> to_array(const std::vector<double>& v) { return to_array(std::vector<double>(v)); }
 
+py::dict table_columns(const starsim::io::Table& t) {
+  using starsim::io::ColumnType;
+  py::dict d;
+  const auto& cols = t.columns();
+  for (std::size_t c = 0; c < cols.size(); ++c) {
+    const py::ssize_t n = py::ssize_t(t.rows());
+    if (cols[c].type == ColumnType::Text) {
+      py::list l;
+      for (std::size_t r = 0; r < t.rows(); ++r) l.append(std::get<std::string>(t.row(r)[c]));
+      d[cols[c].name.c_str()] = l;
+    } else if (cols[c].type == ColumnType::Integer) {
+      py::array_t<std::int64_t> a{n};
+      for (std::size_t r = 0; r < t.rows(); ++r) a.mutable_at(py::ssize_t(r)) = std::get<std::int64_t>(t.row(r)[c]);
+      d[cols[c].name.c_str()] = a;
+    } else {
+      std::vector<double> v(t.rows());
+      for (std::size_t r = 0; r < t.rows(); ++r) v[r] = std::get<double>(t.row(r)[c]);
+      d[cols[c].name.c_str()] = to_array(std::move(v));
+    }
+  }
+  return d;
+}
+
 namespace {
 // forcecast would keep only the real part of a complex array (and turn text
 // into NaN-free garbage): such arrays are refused by their kind.

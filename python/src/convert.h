@@ -18,6 +18,7 @@
 
 #include "starsim/core/image.h"
 #include "starsim/core/monitor.h"
+#include "starsim/io/table.h"
 #include "starsim/optics/psf.h"
 #include "starsim/scene/overrides.h"
 
@@ -44,6 +45,10 @@ starsim::ImageD to_image_d(const py::handle& a, int origin_x, int origin_y, cons
 // A 1-D float64 view or copy of a sequence.
 std::vector<double> to_vector(const py::handle& a, const char* what);
 std::optional<std::vector<double>> to_optional_vector(const py::handle& a, const char* what);
+
+// A result table as a dict of columns, by name in the table's order: numpy
+// int64 (Integer), float64 (Real), a list of str (Text).
+py::dict table_columns(const starsim::io::Table& t);
 
 // Python values -> TOML; messages name `source` and the key ("<dict>: key 'psf.sigma_px': ...").
 // None leaves a key out (at its default).

@@ -1,4 +1,5 @@
 """PSFs, centroiders and compensation models on numpy arrays, against analytic facts and the command line."""
+import csv
 import json
 import math
 
@@ -195,14 +196,20 @@ def test_extraction_on_an_array_gives_starsim_extracts_sources(cli, tmp_path):
     with fits.open(tmp_path / "map/frame_0000.fits") as h:
         img, hdr = h[0].data.astype(np.float32), h[0].header
     src = ps.extract(img, gain_e_per_dn=hdr["GAIN"], saturation_dn=hdr["SATURATE"])
-    with open(tmp_path / "ex/frame_0000.sources.csv") as f:
-        header = f.readline().strip().split(",")
-        rows = [l.strip().split(",") for l in f if l.strip()]
+    with open(tmp_path / "ex/frame_0000.sources.csv", newline="") as f:
+        header, *rows = list(csv.reader(f))
     assert len(rows) == len(src["x"]) > 10
-    for col in ("x", "y", "sigma_x", "flux_dn", "background_dn"):
-        ref = np.array([float(r[header.index(col)]) for r in rows])
-        assert np.array_equal(src[col], ref), col
-    assert np.array_equal(src["flags"], [int(r[header.index("flags")]) for r in rows])
+    # Every column of sources.csv, in its order, with its values.
+    assert list(src) == header
+    for col in header:
+        cells = [r[header.index(col)] for r in rows]
+        if col == "flags_text":
+            assert src[col] == cells
+        elif src[col].dtype == np.int64:
+            assert np.array_equal(src[col], [int(c) for c in cells]), col
+        else:
+            assert src[col].dtype == np.float64, col
+            assert np.array_equal(src[col], [float(c) if c else np.nan for c in cells], equal_nan=True), col
     with pytest.raises(ps.ParamError):
         ps.extract(img, k_sigma=-1.0)
 
@@ -211,7 +218,9 @@ def test_compensation_methods_are_the_table_the_cli_validates(cli, tmp_path):
     methods = ps.compensation_methods()
     names = [m["name"] for m in methods]
     assert names[:3] == ["polynomial", "sine", "fourier"] and len(set(names)) == len(names)
-    assert {m["domain"] for m in methods} <= {"step", "position", "plane"}
+    assert {m["name"]: m["domain"] for m in methods}["polynomial"] == "step"
+    assert all(m["metric"] == ("std_dx" if m["domain"] == "step" else "sigma_error") for m in methods)
+    assert {m["name"] for m in methods if m["domain"] == "position"} >= {"integrated", "position", "fourier2d"}
     assert [m["name"] for m in methods if not m["field_grid"]] == ["integrated"]
     # The command line refuses a name outside the table, listing exactly the table.
     rc, _, err = run_cli(cli, "microstep", "--out", tmp_path / "m", "--set", "compensation.methods=[\"spline\"]",

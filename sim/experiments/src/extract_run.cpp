@@ -37,8 +37,6 @@ analysis::CentroiderParams parse_centroider_option(const std::string& text) {
   }
 }
 
-namespace {
-
 io::Table source_table(const std::vector<Source>& src, const std::vector<analysis::Point2>* corrected) {
   using io::ColumnType;
   std::vector<io::Column> cols = {{"id", "", ColumnType::Integer},      {"x", "px", ColumnType::Real},
@@ -107,6 +105,8 @@ io::Table source_table(const std::vector<Source>& src, const std::vector<analysi
   }
   return t;
 }
+
+namespace {
 
 // The frame's name without its extension (both of a tile-compressed .fits.fz).
 std::string stem_of(const fs::path& p) {

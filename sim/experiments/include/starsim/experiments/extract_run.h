@@ -24,7 +24,9 @@
 #include <vector>
 
 #include "starsim/analysis/extract.h"
+#include "starsim/analysis/microstep_data.h"
 #include "starsim/core/monitor.h"
+#include "starsim/io/table.h"
 
 namespace starsim::experiments {
 
@@ -42,6 +44,11 @@ struct ExtractOptions {
 // The centroider of `--centroider`: a method name (its defaults) or a JSON
 // file of the centroid_factory form. InputError naming the file and key.
 analysis::CentroiderParams parse_centroider_option(const std::string& text);
+
+// The sources as STEM.sources.csv holds them (the columns above, with units);
+// x_corrected, y_corrected when `corrected` is given (one point per source).
+io::Table source_table(const std::vector<analysis::Source>& sources,
+                       const std::vector<analysis::Point2>* corrected = nullptr);
 
 // Runs and commits the folder; returns a summary (one line per frame).
 // InputError (one line, nothing written) on a missing or unreadable frame,

@@ -54,7 +54,7 @@ endforeach()
 
 # `starsim sweep`: reproducible folders, SIGKILL + --resume, SIGINT, every
 # built-in study, progress.
-foreach(_t reproducible resume interrupt studies progress)
+foreach(_t reproducible resume interrupt studies progress heatmaps)
   add_test(NAME "cli: sweep: ${_t}"
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep_checks.py $<TARGET_FILE:starsim_cli>
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli-work/sweep-${_t} ${_t})

@@ -6,8 +6,8 @@ namespace starsim::analysis {
 const std::vector<CompensationMethod>& compensation_methods() {
   static const std::vector<CompensationMethod> m{
       {"polynomial", CompensationDomain::Step, true},     {"sine", CompensationDomain::Step, true},
-      {"fourier", CompensationDomain::Step, true},        {"integrated", CompensationDomain::Step, false},
-      {"position", CompensationDomain::Position, true},   {"fourier2d", CompensationDomain::Plane, true},
+      {"fourier", CompensationDomain::Step, true},        {"integrated", CompensationDomain::Position, false},
+      {"position", CompensationDomain::Position, true},   {"fourier2d", CompensationDomain::Position, true},
   };
   return m;
 }

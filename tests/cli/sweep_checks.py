@@ -9,6 +9,10 @@
   studies       every built-in study in scenarios/sweeps/ runs (one replicate)
                 and writes its tables, summary and plots
   progress      progress in tasks with an ETA on a terminal
+  heatmaps      the two-axis study (PSF width x threshold, 2 replicates): every
+                method's heat map hatches exactly the cells results.csv says
+                are within 2 standard errors (or 1%) of the uncorrected value,
+                shares its colour range with the uncorrected map, and says so
 
 usage: sweep_checks.py STARSIM_CLI SOURCE_DIR WORK_DIR [TEST ...]
 """
@@ -172,8 +176,53 @@ def test_progress():
     print("progress: task count and ETA on a terminal")
 
 
+def test_heatmaps():
+    import csv
+    import math
+    d = os.path.join(WORK, "heatmaps")
+    os.makedirs(d)
+    text = open(os.path.join(SRC, "scenarios", "sweeps", "psf_width_threshold.toml")).read()
+    text = text.replace('base = "builtin:hu2017"', 'base = "builtin:hu2017"\nreplicates = 2\n'
+                        'set = ["microstep.frames_per_position=5"]', 1)
+    write(os.path.join(d, "s.toml"), text)
+    r = run(["sweep", "s.toml", "--out", "o", "-q"], d)
+    check(r.returncode == 0, f"heatmaps: {r.stderr.strip()}")
+    if r.returncode != 0:
+        return
+    stats = {}
+    with open(os.path.join(d, "o", "results.csv"), newline="") as f:
+        for row in csv.DictReader(f):
+            se = float(row["stderr"]) if row["stderr"] else 0.0
+            stats[(row["run"], row["axis"], row["metric"], row["method"], row["point"])] = (float(row["mean"]), se)
+    maps = checked = hatched = 0
+    keys = sorted({k[:4] for k in stats if k[3] != "none"})
+    for run_, axis, metric, method in keys:
+        svg_path = os.path.join(d, "o", "plots", f"{run_}_{axis}_{metric}_{method}.svg")
+        if not os.path.isfile(svg_path):
+            continue
+        svg = open(svg_path).read()
+        maps += 1
+        want = 0
+        for k, (mean, se) in stats.items():
+            if k[:4] != (run_, axis, metric, method):
+                continue
+            b = stats.get((run_, axis, metric, "none", k[4]))
+            if b is None or not math.isfinite(mean) or not math.isfinite(b[0]):
+                continue
+            diff, e = mean - b[0], math.hypot(se, b[1])
+            want += not (abs(diff) > 2 * e and abs(diff) > 0.01 * abs(b[0]))
+        got = len(re.findall(r">\([^<]*\)<", svg))
+        check(got == want, f"heatmaps: {os.path.basename(svg_path)}: {got} hatched cells, results.csv says {want}")
+        check("within 2 s.e." in svg, f"heatmaps: {os.path.basename(svg_path)}: no footnote")
+        checked += 1
+        hatched += want
+    check(maps >= 5 and checked == maps, f"heatmaps: {checked} of {maps} heat maps checked")
+    check(hatched > 0, "heatmaps: no cell within the noise: the check proves nothing")
+    print(f"heatmaps: {checked} method heat maps hatch the {hatched} cells results.csv puts within the noise")
+
+
 TESTS = {"reproducible": test_reproducible, "resume": test_resume, "interrupt": test_interrupt,
-         "studies": test_studies, "progress": test_progress}
+         "studies": test_studies, "progress": test_progress, "heatmaps": test_heatmaps}
 
 
 def main():

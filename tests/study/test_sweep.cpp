@@ -145,7 +145,8 @@ TEST_CASE("reduce gives the mean and standard error over replicates", "[sweep]")
   CHECK(md.find("+-") != std::string::npos);
 }
 
-TEST_CASE("findings: a method that helps at low values and hurts at high ones stops helping in between", "[sweep]") {
+TEST_CASE("findings: a method that helps at low values and hurts at high ones is one helps-to-hurts finding, "
+          "judged by its own metric", "[sweep]") {
   const auto plan = plan_sweep(sweep(kFill));
   // Synthetic task tables: uncorrected 0.04; the polynomial 0.02, 0.0399 (within 1%: no verdict), 0.06.
   std::vector<TaskResult> tasks;
@@ -157,6 +158,8 @@ TEST_CASE("findings: a method that helps at low values and hurts at high ones st
     m.add_row({std::string("cal"), std::string("x"), std::string("none"), 0.04, nan, nan, nan, 0.1, nan, nan, nan});
     m.add_row({std::string("cal"), std::string("x"), std::string("polynomial"), poly[p], nan, nan, nan, nan, nan, nan, nan});
     m.add_row({std::string("cal"), std::string("x"), std::string("sine"), sine[p], nan, nan, nan, nan, nan, nan, nan});
+    // A position-domain method whose std(DX) drops: not what judges it (its position error is not given).
+    m.add_row({std::string("cal"), std::string("x"), std::string("position"), 0.01, nan, nan, nan, nan, nan, nan, nan});
     tasks.push_back({m, {}});
   }
   const SweepResults r = reduce_sweep(plan, tasks);
@@ -165,8 +168,10 @@ TEST_CASE("findings: a method that helps at low values and hurts at high ones st
     if (r.findings.text(i, r.findings.column("method")) == "polynomial")
       kinds.push_back(r.findings.text(i, 0) + " " + r.findings.text(i, r.findings.column("from")) + " " +
                       r.findings.text(i, r.findings.column("to")));
-  CHECK(std::find(kinds.begin(), kinds.end(), "stops_helping fill_x=0.6 fill_x=1") != kinds.end());
-  CHECK(std::find(kinds.begin(), kinds.end(), "starts_hurting fill_x=0.8 fill_x=1") != kinds.end());
+  // One finding for the one change (it stops helping and starts hurting at fill_x=1), not two.
+  CHECK(std::count(kinds.begin(), kinds.end(), "helps_to_hurts fill_x=0.6 fill_x=1") == 1);
+  CHECK(std::find(kinds.begin(), kinds.end(), "stops_helping fill_x=0.6 fill_x=1") == kinds.end());
+  CHECK(std::find(kinds.begin(), kinds.end(), "starts_hurting fill_x=0.8 fill_x=1") == kinds.end());
   bool cross = false, helps = false;
   for (std::size_t i = 0; i < r.findings.rows(); ++i) {
     cross = cross || (r.findings.text(i, 0) == "crossover" && r.findings.text(i, r.findings.column("text")).find("sine overtakes polynomial") != std::string::npos);
@@ -174,6 +179,11 @@ TEST_CASE("findings: a method that helps at low values and hurts at high ones st
   }
   CHECK(cross);
   CHECK(helps);
+  for (std::size_t i = 0; i < r.findings.rows(); ++i) {
+    INFO(r.findings.text(i, r.findings.column("text")));
+    CHECK(r.findings.text(i, r.findings.column("method")) != "position");
+    CHECK(r.findings.text(i, r.findings.column("other")) != "position");
+  }
 }
 
 TEST_CASE("sweep.runs keeps the named runs and refuses an unknown one", "[sweep]") {

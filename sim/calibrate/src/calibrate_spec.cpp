@@ -5,6 +5,7 @@
 #include <set>
 
 #include "calibrate_detail.h"
+#include "starsim/analysis/compensation_methods.h"
 #include "starsim/calibrate/calibrate.h"
 #include "starsim/core/error.h"
 #include "starsim/experiments/microstep_study.h"
@@ -100,7 +101,8 @@ Target load_target(const ParamTable& t, const std::string& dir) {
     t.fail("metric", "improvement_pct needs a method (the improvement of std(DX) over \"none\")");
   if (g.method != "none" && (g.metric == "locked_fraction" || g.metric == "scatter"))
     t.fail("metric", g.metric + " is a property of the uncorrected run: method \"none\"");
-  const bool step_domain = g.method == "polynomial" || g.method == "sine" || g.method == "fourier";
+  const auto* method = analysis::find_compensation_method(g.method);
+  const bool step_domain = method && method->domain == analysis::CompensationDomain::Step;
   if (step_domain && (g.metric == "rms_error" || g.metric == "sigma_error" || g.metric == "s_curve"))
     t.fail("metric", "'" + g.method + "' corrects steps, not positions: its " + g.metric +
                          " is undefined (use std_dx or improvement_pct)");

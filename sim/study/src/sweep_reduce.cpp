@@ -227,8 +227,11 @@ SweepResults reduce_sweep(const SweepPlan& plan, const std::vector<TaskResult>& 
                        std::size_t b, const std::string& text) {
           out.findings.add_row({kind, slice, run, axis, metric, m, other, at(a), at(b), what + ": " + text});
         };
+        // The methods judged by this metric (compensation_methods.h: std(DX)
+        // for step corrections, the position error's sigma for position ones).
         std::vector<std::string> present;
         for (const auto& m : methods) {
+          if (const auto* d = analysis::find_compensation_method(m); !d || d->metric() != metric) continue;
           bool any = false;
           for (std::size_t p : pts) any = any || std::isfinite(get(p, run, axis, m, metric).mean);
           if (any) present.push_back(m);
@@ -256,7 +259,14 @@ SweepResults reduce_sweep(const SweepPlan& plan, const std::vector<TaskResult>& 
           // "does not help" a significant increase or after >= before; a point
           // within the noise on the helping side keeps the previous verdict.
           // Likewise for "hurts". A change is reported between the last point
-          // of the old verdict and the first of the new one.
+          // of the old verdict and the first of the new one; a method that
+          // stops helping and starts hurting at the same point is one finding
+          // (helps_to_hurts; likewise hurts_to_helps).
+          struct Change {
+            std::string kind;
+            std::size_t last, first;
+          };
+          std::vector<Change> changes;
           auto diff = [&](std::size_t i) {
             return get(pts[i], run, axis, m, metric).mean - get(pts[i], run, axis, "none", metric).mean;
           };
@@ -270,22 +280,45 @@ SweepResults reduce_sweep(const SweepPlan& plan, const std::vector<TaskResult>& 
               const bool other_side = hurting ? d <= 0 : d >= 0;       // on the "no" side of zero
               const int v = sig == 1 ? 1 : (sig == -1 || other_side) ? -1 : 0;
               if (v == 0) continue;
-              if (cur != 0 && v != cur) {
-                const std::string between = " between " + at(pts[last]) + " (" + change(last) + ") and " + at(pts[i]) +
-                                            " (" + change(i) + ")";
-                const std::string kind = hurting ? (v == 1 ? "starts_hurting" : "stops_hurting")
-                                                 : (v == 1 ? "starts_helping" : "stops_helping");
-                std::string verb = kind;
-                for (char& c : verb)
-                  if (c == '_') c = ' ';
-                add(kind, m, "", pts[last], pts[i], m + " " + verb + between);
-              }
+              if (cur != 0 && v != cur)
+                changes.push_back({hurting ? (v == 1 ? "starts_hurting" : "stops_hurting")
+                                           : (v == 1 ? "starts_helping" : "stops_helping"),
+                                   last, i});
               cur = v;
               last = i;
             }
           };
           track(false);
           track(true);
+          auto between = [&](std::size_t a, std::size_t b) {
+            return " between " + at(pts[a]) + " (" + change(a) + ") and " + at(pts[b]) + " (" + change(b) + ")";
+          };
+          std::vector<bool> merged(changes.size(), false);
+          for (std::size_t i = 0; i < changes.size(); ++i) {
+            if (merged[i]) continue;
+            std::string kind = changes[i].kind, text;
+            for (std::size_t j = i + 1; j < changes.size(); ++j) {
+              const bool pair = (changes[i].kind == "stops_helping" && changes[j].kind == "starts_hurting") ||
+                                (changes[i].kind == "starts_hurting" && changes[j].kind == "stops_helping") ||
+                                (changes[i].kind == "stops_hurting" && changes[j].kind == "starts_helping") ||
+                                (changes[i].kind == "starts_helping" && changes[j].kind == "stops_hurting");
+              if (!pair || merged[j] || changes[j].first != changes[i].first) continue;
+              merged[j] = true;
+              const bool to_hurt = kind == "stops_helping" || kind == "starts_hurting";
+              kind = to_hurt ? "helps_to_hurts" : "hurts_to_helps";
+              // From the last point of the old verdict (the earlier of the two).
+              changes[i].last = std::min(changes[i].last, changes[j].last);
+              text = m + (to_hurt ? " stops helping and starts hurting" : " stops hurting and starts helping");
+            }
+            if (text.empty()) {
+              std::string verb = kind;
+              for (char& c : verb)
+                if (c == '_') c = ' ';
+              text = m + " " + verb;
+            }
+            add(kind, m, "", pts[changes[i].last], pts[changes[i].first],
+                text + between(changes[i].last, changes[i].first));
+          }
         }
         // crossovers between methods
         for (std::size_t i = 0; i < present.size(); ++i)

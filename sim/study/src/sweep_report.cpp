@@ -2,6 +2,7 @@
 // read only the SweepResults tables.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <map>
 #include <set>
@@ -152,6 +153,14 @@ std::vector<Plot> make_plots(const SweepPlan& plan, const SweepResults& r) {
           out.push_back({base, experiments::render_svg(p)});
         } else if (heat) {
           const SweepAxis &ax = spec.axes[1], &ay = spec.axes[0];
+          // A method's map shares its colour range with the uncorrected map, so
+          // a difference shows as a difference of colour, not as full scale.
+          auto range = [&](const std::string& m, double& lo, double& hi) {
+            for (const auto& pt : plan.points) {
+              const double v = L.get(std::int64_t(pt.index), run, axis, m, metric).first;
+              if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+            }
+          };
           for (const auto& m : kMethods) {
             if (!L.has(run, axis, m, metric)) continue;
             experiments::HeatmapSpec h;
@@ -163,9 +172,27 @@ std::vector<Plot> make_plots(const SweepPlan& plan, const SweepResults& r) {
             for (std::size_t i = 0; i < ax.values.size(); ++i) h.x_ticks.push_back(ax.display(i));
             for (std::size_t i = 0; i < ay.values.size(); ++i) h.y_ticks.push_back(ay.display(i));
             h.z.assign(ax.values.size() * ay.values.size(), std::nan(""));
-            for (const auto& pt : plan.points)
-              h.z[pt.value[0] * ax.values.size() + pt.value[1]] =
-                  L.get(std::int64_t(pt.index), run, axis, m, metric).first;
+            const bool vs_none = m != "none" && L.has(run, axis, "none", metric);
+            double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+            range(m, lo, hi);
+            if (vs_none) range("none", lo, hi);
+            if (lo < hi) h.z_min = lo, h.z_max = hi;
+            if (vs_none) h.faint.assign(h.z.size(), 0);
+            for (const auto& pt : plan.points) {
+              const std::size_t c = pt.value[0] * ax.values.size() + pt.value[1];
+              const auto [mean, se] = L.get(std::int64_t(pt.index), run, axis, m, metric);
+              h.z[c] = mean;
+              if (vs_none) {
+                // Not significant against the uncorrected value: within 2 standard
+                // errors of the difference, or within 1% (the findings' rule).
+                const auto [b, bse] = L.get(std::int64_t(pt.index), run, axis, "none", metric);
+                const double d = mean - b;
+                const double e = std::sqrt((std::isfinite(se) ? se * se : 0) + (std::isfinite(bse) ? bse * bse : 0));
+                h.faint[c] = std::isfinite(d) && !(std::abs(d) > 2 * e && std::abs(d) > 0.01 * std::abs(b));
+              }
+            }
+            if (vs_none)
+              h.footnote = "hatched: within 2 s.e. (or 1%) of uncorrected; colours as the uncorrected map's";
             out.push_back({base + "_" + m, experiments::render_heatmap_svg(h)});
           }
         }

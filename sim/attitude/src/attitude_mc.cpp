@@ -148,21 +148,27 @@ std::string fmt(double v, int prec = 3) {
   return b;
 }
 
-}  // namespace
-
-std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions& opt) {
-  if (opt.out_dir.empty()) throw InputError("attitude: --out FOLDER is required");
-  const int frames = s.mc.attitudes;
-  const std::uint64_t seed = s.calibration.base.seed;
-  scene::check_frame_memory(s.map.base);
-
-  // The calibration: the micro-step runs and their models.
-  experiments::MicrostepScenario cal = s.calibration;
-  cal.base.seed = seed;
-  const experiments::MicrostepResults fit = experiments::compute_microstep(cal, opt.monitor);
-  std::vector<std::string> names = {"none"};
-  std::vector<analysis::CorrectionSet> sets(1);
+// What the calibration gives the Monte Carlo: "none" first, each fitted
+// model as a position correction, and the field-dependent model last.
+struct Models {
+  std::vector<std::string> names;
+  std::vector<analysis::CorrectionSet> sets;  // per name ("field": empty, evaluated per star)
   std::vector<std::string> notes;
+  std::shared_ptr<const analysis::FieldModel> field_x, field_y;
+  std::size_t field_index = 0;  // names.size() without a field model
+};
+
+const char* const kColours[] = {"#222222", "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"};
+
+// The calibration: the micro-step runs on this sensor and their models.
+Models fit_models(const AttitudeMcScenario& s, const experiments::MicrostepScenario& cal, const Monitor& monitor) {
+  const experiments::MicrostepResults fit = experiments::compute_microstep(cal, monitor);
+  Models out;
+  std::vector<std::string>& names = out.names;
+  std::vector<analysis::CorrectionSet>& sets = out.sets;
+  std::vector<std::string>& notes = out.notes;
+  names = {"none"};
+  sets.resize(1);
   for (const auto& m : s.mc.models) {
     analysis::CorrectionSet set;
     for (const analysis::Axis a : {analysis::Axis::X, analysis::Axis::Y}) {
@@ -182,7 +188,7 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
   }
   // The field-dependent position model: one joint fit per axis over every
   // run along it (calibration or evaluation), each at its start field point.
-  std::shared_ptr<const analysis::FieldModel> field_x, field_y;
+  std::shared_ptr<const analysis::FieldModel>&field_x = out.field_x, &field_y = out.field_y;
   if (s.mc.field_model) {
     const optics::Camera cam0 = s.map.base.camera_model();
     for (const analysis::Axis a : {analysis::Axis::X, analysis::Axis::Y}) {
@@ -213,162 +219,205 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
     names.push_back("field");
     sets.emplace_back();  // evaluated per star
   }
-  const std::size_t M = names.size(), L = s.mc.mag_limits.size();
-  const std::size_t field_index = s.mc.field_model ? M - 1 : M;
+  out.field_index = s.mc.field_model ? names.size() - 1 : names.size();
+  return out;
+}
 
-  const starmap::Starmap map(s.map);
-  io::OutputDir out(opt.out_dir, {opt.force, "attitude"});
-  const render::Scene& base = map.scene();
-  const detector::Detector& det = base.detector();
-  const optics::Camera& cam = base.camera();
-  const int W = base.frame().width, H = base.frame().height;
-  const double f_px = cam.focal_length_px();
-  const detector::FixedPattern fixed = det.fixed_pattern(seed, base.frame());
-
-  // The catalogue's positions for identification, and the field's diagonal.
-  const auto& stars = map.catalogue().stars;
+std::vector<Eigen::Vector3d> catalogue_directions(const sky::Catalogue& c) {
   std::vector<Eigen::Vector3d> dirs;
-  for (const auto& st : stars) {
+  for (const auto& st : c.stars) {
     const sky::Vec3 v = sky::radec_to_vector(st.ra_deg, st.dec_deg);
     dirs.emplace_back(v[0], v[1], v[2]);
   }
-  auto direction = [&](double x, double y) {
-    const optics::FieldAngles fa = cam.field_angles(x, y);
+  return dirs;
+}
+
+// One attitude of the Monte Carlo: the star map at it, extraction, the
+// calibration's centroider around each clean source, lost-in-space
+// identification, and the attitude from the stars as measured and as each
+// model corrects them, at each magnitude limit.
+class FrameSolver {
+ public:
+  FrameSolver(const AttitudeMcScenario& s, const experiments::MicrostepScenario& cal, const starmap::Starmap& map,
+              const Models& models, std::uint64_t seed)
+      : s_(s), map_(map), models_(models), seed_(seed), base_(map.scene()), det_(base_.detector()),
+        cam_(base_.camera()), W_(base_.frame().width), H_(base_.frame().height), f_px_(cam_.focal_length_px()),
+        fixed_(det_.fixed_pattern(seed, base_.frame())), dirs_(catalogue_directions(map.catalogue())),
+        index_(dirs_, std::min(90.0, diagonal_deg() + 0.5)), measurer_(cal), half_(cal.microstep.window_px / 2) {
+    idp_.tolerance_arcsec = s.mc.tolerance_arcsec;
+    xp_.k_sigma = s.mc.k_sigma;
+    xp_.min_area_px = s.mc.min_area_px;
+    xp_.gain_e_per_dn = det_.params().adc.gain_e_per_dn;
+    xp_.saturation_dn = det_.saturation_dn();
+    xp_.centroider = analysis::CogParams{};  // positions come from the calibration's centroider
+  }
+
+  // The unit direction of a pixel position in the camera frame.
+  Eigen::Vector3d direction(double x, double y) const {
+    const optics::FieldAngles fa = cam_.field_angles(x, y);
     return Eigen::Vector3d(std::tan(fa.x_deg * kDeg), std::tan(fa.y_deg * kDeg), 1.0).normalized();
-  };
-  const double diagonal_deg =
-      std::atan2(direction(-0.5, -0.5).cross(direction(W - 0.5, H - 0.5)).norm(),
-                 direction(-0.5, -0.5).dot(direction(W - 0.5, H - 0.5))) / kDeg;
-  const analysis::StarCatalogIndex index(dirs, std::min(90.0, diagonal_deg + 0.5));
-  analysis::StarIdParams idp;
-  idp.tolerance_arcsec = s.mc.tolerance_arcsec;
-  const experiments::FrameMeasurer measurer(cal);
-  const int half = cal.microstep.window_px / 2;
+  }
 
-  analysis::ExtractParams xp;
-  xp.k_sigma = s.mc.k_sigma;
-  xp.min_area_px = s.mc.min_area_px;
-  xp.gain_e_per_dn = det.params().adc.gain_e_per_dn;
-  xp.saturation_dn = det.saturation_dn();
-  xp.centroider = analysis::CogParams{};  // positions come from the calibration's centroider below
+  FrameResult solve(int k) const {
+    const auto& s = s_;
+    const auto& map = map_;
+    const auto& base = base_;
+    const auto& cam = cam_;
+    const auto& fixed = fixed_;
+    const auto& stars = map_.catalogue().stars;
+    const auto& dirs = dirs_;
+    const auto& index = index_;
+    const auto& idp = idp_;
+    const auto& measurer = measurer_;
+    const auto& xp = xp_;
+    const auto& sets = models_.sets;
+    const auto& field_x = models_.field_x;
+    const auto& field_y = models_.field_y;
+    const int half = half_;
+    const double f_px = f_px_;
+    const std::uint64_t seed = seed_;
+    const std::size_t M = models_.names.size(), L = s.mc.mag_limits.size(), main = L - 1;
+    const std::size_t field_index = models_.field_index;
+    auto direction = [this](double x, double y) { return this->direction(x, y); };
+  FrameResult r;
+  r.solves.assign(M, std::vector<Solve>(L));
+  r.cx.assign(M, {});
+  r.cy.assign(M, {});
+  starmap::StarmapFrame f = map.frame(k, seed);
+  const sky::Pointing pt = f.attitude.pointing();
+  r.ra = pt.ra_deg;
+  r.dec = pt.dec_deg;
+  r.roll = pt.roll_deg;
+  ImageF dn(base.frame());
+  base.with_stars(f.stars).render_into(dn, std::uint32_t(k), seed, &fixed);
+  const analysis::Extraction ex = analysis::extract(dn, xp);
+  r.detected = int(ex.sources.size());
 
-  const std::size_t main = L - 1;  // the deepest limit: the summary's stars
-  std::vector<FrameResult> res(static_cast<std::size_t>(frames));
-  std::atomic<std::uint64_t> done{0};
-  opt.monitor.progress("attitudes", 0, std::uint64_t(frames));
-  starsim::parallel_for(0, frames, [&](int k) {
-    FrameResult& r = res[std::size_t(k)];
-    r.solves.assign(M, std::vector<Solve>(L));
-    r.cx.assign(M, {});
-    r.cy.assign(M, {});
-    starmap::StarmapFrame f = map.frame(k, seed);
-    const sky::Pointing pt = f.attitude.pointing();
-    r.ra = pt.ra_deg;
-    r.dec = pt.dec_deg;
-    r.roll = pt.roll_deg;
-    ImageF dn(base.frame());
-    base.with_stars(f.stars).render_into(dn, std::uint32_t(k), seed, &fixed);
-    const analysis::Extraction ex = analysis::extract(dn, xp);
-    r.detected = int(ex.sources.size());
-
-    // The calibration's centroider in a window around each clean source.
-    std::vector<Source> src;
-    for (const auto& so : ex.sources) {
-      if (so.flags & (analysis::kSourceSaturated | analysis::kSourceFrameEdge | analysis::kSourceDeblended)) continue;
-      const Window w = analysis::square_window(so.peak_x, so.peak_y, half);
-      if (w.intersect(dn.window()) != w) continue;
-      const analysis::Centroid c = measurer.measure(crop(dn, w));
-      if (!c.ok()) continue;
-      Source q;
-      q.x = c.x;
-      q.y = c.y;
-      const double sp = std::sqrt(0.5 * (c.sigma_x * c.sigma_x + c.sigma_y * c.sigma_y));
-      q.sigma_rad = (std::isfinite(sp) && sp > 0 ? sp : 0.05) / f_px;
-      src.push_back(q);
-    }
-    r.measured = int(src.size());
-    std::vector<Eigen::Vector3d> obs;
-    std::vector<double> sig;
-    for (const auto& q : src) {
-      obs.push_back(direction(q.x, q.y));
-      sig.push_back(q.sigma_rad);
-    }
-    const analysis::Identification id = analysis::identify_lost_in_space(obs, sig, index, idp);
-    r.identified = id.ok;
-    r.triangles = id.triangles_tried;
-    r.matched = id.matched;
-    if (!id.ok) {
-      done.fetch_add(1);
-      return;
-    }
-    // A false identification: the catalogue star it was taken for is not within 2 px of the centroid.
-    std::map<std::int64_t, std::size_t> truth_of_id;
-    for (std::size_t t = 0; t < f.truth.size(); ++t) truth_of_id[f.truth[t].id] = t;
-    std::vector<char> right(src.size(), 0);
-    for (std::size_t m = 0; m < src.size(); ++m) {
-      const int c = id.catalogue[m];
-      if (c < 0) continue;
-      const auto it = truth_of_id.find(stars[std::size_t(c)].id);
-      right[m] = it != truth_of_id.end() &&
-                 std::hypot(f.truth[it->second].x_px - src[m].x, f.truth[it->second].y_px - src[m].y) < 2.0;
-      if (!right[m]) ++r.false_ids;
-      if (right[m]) src[m].truth = int(it->second);
-    }
-    const Eigen::Matrix3d truth = to_eigen(f.attitude.matrix());
-    std::vector<analysis::Point2> pts(src.size());
-    for (std::size_t m = 0; m < src.size(); ++m) pts[m] = {src[m].x, src[m].y};
-    for (std::size_t mi = 0; mi < M; ++mi) {
-      std::vector<analysis::Point2> corr;
-      if (mi == 0) {
-        corr = pts;
-      } else if (mi == field_index) {
-        // The field model at each star's field angles.
-        for (const auto& q : pts) {
-          const optics::FieldAngles fa = cam.field_angles(q.x, q.y);
-          const analysis::CorrectionSet here{field_x->at(fa.x_deg, fa.y_deg), field_y->at(fa.x_deg, fa.y_deg)};
-          const analysis::Point2 one[1] = {q};
-          corr.push_back(analysis::compensate(here, one)[0]);
-        }
-      } else {
-        corr = analysis::compensate(sets[mi], pts);
+  // The calibration's centroider in a window around each clean source.
+  std::vector<Source> src;
+  for (const auto& so : ex.sources) {
+    if (so.flags & (analysis::kSourceSaturated | analysis::kSourceFrameEdge | analysis::kSourceDeblended)) continue;
+    const Window w = analysis::square_window(so.peak_x, so.peak_y, half);
+    if (w.intersect(dn.window()) != w) continue;
+    const analysis::Centroid c = measurer.measure(crop(dn, w));
+    if (!c.ok()) continue;
+    Source q;
+    q.x = c.x;
+    q.y = c.y;
+    const double sp = std::sqrt(0.5 * (c.sigma_x * c.sigma_x + c.sigma_y * c.sigma_y));
+    q.sigma_rad = (std::isfinite(sp) && sp > 0 ? sp : 0.05) / f_px;
+    src.push_back(q);
+  }
+  r.measured = int(src.size());
+  std::vector<Eigen::Vector3d> obs;
+  std::vector<double> sig;
+  for (const auto& q : src) {
+    obs.push_back(direction(q.x, q.y));
+    sig.push_back(q.sigma_rad);
+  }
+  const analysis::Identification id = analysis::identify_lost_in_space(obs, sig, index, idp);
+  r.identified = id.ok;
+  r.triangles = id.triangles_tried;
+  r.matched = id.matched;
+  if (!id.ok) return r;
+  // A false identification: the catalogue star it was taken for is not within 2 px of the centroid.
+  std::map<std::int64_t, std::size_t> truth_of_id;
+  for (std::size_t t = 0; t < f.truth.size(); ++t) truth_of_id[f.truth[t].id] = t;
+  std::vector<char> right(src.size(), 0);
+  for (std::size_t m = 0; m < src.size(); ++m) {
+    const int c = id.catalogue[m];
+    if (c < 0) continue;
+    const auto it = truth_of_id.find(stars[std::size_t(c)].id);
+    right[m] = it != truth_of_id.end() &&
+               std::hypot(f.truth[it->second].x_px - src[m].x, f.truth[it->second].y_px - src[m].y) < 2.0;
+    if (!right[m]) ++r.false_ids;
+    if (right[m]) src[m].truth = int(it->second);
+  }
+  const Eigen::Matrix3d truth = to_eigen(f.attitude.matrix());
+  std::vector<analysis::Point2> pts(src.size());
+  for (std::size_t m = 0; m < src.size(); ++m) pts[m] = {src[m].x, src[m].y};
+  for (std::size_t mi = 0; mi < M; ++mi) {
+    std::vector<analysis::Point2> corr;
+    if (mi == 0) {
+      corr = pts;
+    } else if (mi == field_index) {
+      // The field model at each star's field angles.
+      for (const auto& q : pts) {
+        const optics::FieldAngles fa = cam.field_angles(q.x, q.y);
+        const analysis::CorrectionSet here{field_x->at(fa.x_deg, fa.y_deg), field_y->at(fa.x_deg, fa.y_deg)};
+        const analysis::Point2 one[1] = {q};
+        corr.push_back(analysis::compensate(here, one)[0]);
       }
-      for (std::size_t li = 0; li < L; ++li) {
-        std::vector<Eigen::Vector3d> b, ref;
-        std::vector<double> sg;
-        for (std::size_t m = 0; m < src.size(); ++m) {
-          const int c = id.catalogue[m];
-          if (c < 0 || stars[std::size_t(c)].vmag > s.mc.mag_limits[li]) continue;
-          b.push_back(direction(corr[m].x, corr[m].y));
-          ref.push_back(dirs[std::size_t(c)]);
-          sg.push_back(src[m].sigma_rad);
-        }
-        Solve& so = r.solves[mi][li];
-        so.stars = int(b.size());
-        if (b.size() < 3) continue;
-        const analysis::AttitudeSolution a = analysis::solve_attitude(b, ref, sg);
-        if (!a.ok) continue;
-        so.ok = true;
-        so.err = analysis::attitude_error(a.rotation, truth) * kArcsecPerRad;
-        for (int ax = 0; ax < 3; ++ax) so.sigma[ax] = std::sqrt(a.covariance(ax, ax)) * kArcsecPerRad;
-      }
-      // Centroid errors of the correctly identified stars against their truth (per axis).
+    } else {
+      corr = analysis::compensate(sets[mi], pts);
+    }
+    for (std::size_t li = 0; li < L; ++li) {
+      std::vector<Eigen::Vector3d> b, ref;
+      std::vector<double> sg;
       for (std::size_t m = 0; m < src.size(); ++m) {
-        if (!right[m] || stars[std::size_t(id.catalogue[m])].vmag > s.mc.mag_limits[main]) continue;
-        const auto& t = f.truth[std::size_t(src[m].truth)];
-        r.cx[mi].push_back(corr[m].x - t.x_px);
-        r.cy[mi].push_back(corr[m].y - t.y_px);
-        if (mi == 0) {
-          r.mag.push_back(stars[std::size_t(id.catalogue[m])].vmag);
-          r.w.push_back(1.0 / (src[m].sigma_rad * src[m].sigma_rad));
-          r.rad.push_back(std::hypot(src[m].x - cam.principal_x_px(), src[m].y - cam.principal_y_px()));
-        }
+        const int c = id.catalogue[m];
+        if (c < 0 || stars[std::size_t(c)].vmag > s.mc.mag_limits[li]) continue;
+        b.push_back(direction(corr[m].x, corr[m].y));
+        ref.push_back(dirs[std::size_t(c)]);
+        sg.push_back(src[m].sigma_rad);
+      }
+      Solve& so = r.solves[mi][li];
+      so.stars = int(b.size());
+      if (b.size() < 3) continue;
+      const analysis::AttitudeSolution a = analysis::solve_attitude(b, ref, sg);
+      if (!a.ok) continue;
+      so.ok = true;
+      so.err = analysis::attitude_error(a.rotation, truth) * kArcsecPerRad;
+      for (int ax = 0; ax < 3; ++ax) so.sigma[ax] = std::sqrt(a.covariance(ax, ax)) * kArcsecPerRad;
+    }
+    // Centroid errors of the correctly identified stars against their truth (per axis).
+    for (std::size_t m = 0; m < src.size(); ++m) {
+      if (!right[m] || stars[std::size_t(id.catalogue[m])].vmag > s.mc.mag_limits[main]) continue;
+      const auto& t = f.truth[std::size_t(src[m].truth)];
+      r.cx[mi].push_back(corr[m].x - t.x_px);
+      r.cy[mi].push_back(corr[m].y - t.y_px);
+      if (mi == 0) {
+        r.mag.push_back(stars[std::size_t(id.catalogue[m])].vmag);
+        r.w.push_back(1.0 / (src[m].sigma_rad * src[m].sigma_rad));
+        r.rad.push_back(std::hypot(src[m].x - cam.principal_x_px(), src[m].y - cam.principal_y_px()));
       }
     }
-    opt.monitor.progress("attitudes", done.fetch_add(1) + 1, std::uint64_t(frames));
-  });
-  opt.monitor.progress("attitudes", std::uint64_t(frames), std::uint64_t(frames));
+  }
+  return r;
+  }
 
-  // ---------------------------------------------------------------- tables
+  double focal_length_px() const { return f_px_; }
+  int width_px() const { return W_; }
+
+ private:
+  double diagonal_deg() const {
+    const Eigen::Vector3d a = direction(-0.5, -0.5), b = direction(W_ - 0.5, H_ - 0.5);
+    return std::atan2(a.cross(b).norm(), a.dot(b)) / kDeg;
+  }
+
+  const AttitudeMcScenario& s_;
+  const starmap::Starmap& map_;
+  const Models& models_;
+  std::uint64_t seed_;
+  const render::Scene& base_;
+  const detector::Detector& det_;
+  const optics::Camera& cam_;
+  int W_, H_;
+  double f_px_;
+  detector::FixedPattern fixed_;
+  std::vector<Eigen::Vector3d> dirs_;
+  analysis::StarCatalogIndex index_;
+  experiments::FrameMeasurer measurer_;
+  int half_;
+  analysis::StarIdParams idp_;
+  analysis::ExtractParams xp_;
+};
+
+// ---------------------------------------------------------------- tables
+// Per frame: the attitude, the counts, and each model's error (the deepest limit).
+io::Table per_frame_table(const std::vector<FrameResult>& res, const Models& models, std::size_t main) {
+  const auto& names = models.names;
+  const std::size_t M = names.size();
   using io::ColumnType;
   std::vector<io::Column> cols = {{"frame", "", ColumnType::Integer},      {"ra_deg", "deg", ColumnType::Real},
                                   {"dec_deg", "deg", ColumnType::Real},    {"roll_deg", "deg", ColumnType::Real},
@@ -380,7 +429,7 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
   for (const auto& n : names)
     for (const char* a : {"x", "y", "z"}) cols.push_back({n + "_" + a + "_arcsec", "arcsec", ColumnType::Real});
   io::Table per_frame("attitudes", cols);
-  for (int k = 0; k < frames; ++k) {
+  for (int k = 0; k < int(res.size()); ++k) {
     const FrameResult& r = res[std::size_t(k)];
     static const Solve kNone;
     const Solve& s0 = r.solves.empty() ? kNone : r.solves[0][main];
@@ -394,15 +443,15 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
     }
     per_frame.add_row(std::move(row));
   }
+  return per_frame;
+}
 
-  // Summary per model and axis (the deepest limit), with the predictions.
-  int identified = 0, frames_false = 0, false_ids = 0, matched = 0;
-  for (const auto& r : res) {
-    identified += r.identified;
-    frames_false += r.false_ids > 0;
-    false_ids += r.false_ids;
-    matched += r.matched;
-  }
+// Summary per model and axis (the deepest limit), with the predictions.
+io::Table summary_table(const std::vector<FrameResult>& res, const Models& models, std::size_t main, double f_px,
+                        int W) {
+  using io::ColumnType;
+  const auto& names = models.names;
+  const std::size_t M = names.size();
   const double arcsec_per_px = kArcsecPerRad / f_px;
   io::Table summary("summary", {{"model", "", ColumnType::Text},
                                 {"axis", "", ColumnType::Text},
@@ -481,8 +530,20 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
                        noise / lb, noise / wp, noise / cv});
     }
   }
+  return summary;
+}
 
-  // By number of stars (the deepest limit).
+// A breakdown table and its plot: one series per model.
+struct Breakdown {
+  io::Table table;
+  std::vector<experiments::PlotSeries> series;
+};
+
+// By number of stars (the deepest limit).
+Breakdown by_stars_table(const std::vector<FrameResult>& res, const Models& models, std::size_t main) {
+  using io::ColumnType;
+  const auto& names = models.names;
+  const std::size_t M = names.size();
   io::Table by_stars("by_stars", {{"model", "", ColumnType::Text},
                                   {"stars_min", "", ColumnType::Integer},
                                   {"stars_max", "", ColumnType::Integer},
@@ -494,12 +555,11 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
                                   {"roll_noise_arcsec", "arcsec", ColumnType::Real}});
   const int bins[][2] = {{3, 7}, {8, 11}, {12, 15}, {16, 23}, {24, 1000000}};
   std::vector<experiments::PlotSeries> vs_stars;
-  const char* colours[] = {"#222222", "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"};
   for (std::size_t mi = 0; mi < M; ++mi) {
     experiments::PlotSeries ser;
     ser.label = names[mi];
     ser.style = experiments::PlotSeries::Style::Line;
-    ser.color = colours[mi % 7];
+    ser.color = kColours[mi % 7];
     for (const auto& bn : bins) {
       Pooled p;
       for (const auto& r : res)
@@ -515,8 +575,14 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
     }
     vs_stars.push_back(ser);
   }
+  return {std::move(by_stars), std::move(vs_stars)};
+}
 
-  // By magnitude limit.
+// By magnitude limit.
+Breakdown by_limit_table(const std::vector<FrameResult>& res, const Models& models, const std::vector<double>& limits) {
+  using io::ColumnType;
+  const auto& names = models.names;
+  const std::size_t M = names.size(), L = limits.size();
   io::Table by_limit("by_mag_limit", {{"model", "", ColumnType::Text},
                                       {"mag_limit", "mag", ColumnType::Real},
                                       {"frames_solved", "", ColumnType::Integer},
@@ -530,20 +596,26 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
     experiments::PlotSeries ser;
     ser.label = names[mi];
     ser.style = experiments::PlotSeries::Style::Line;
-    ser.color = colours[mi % 7];
+    ser.color = kColours[mi % 7];
     for (std::size_t li = 0; li < L; ++li) {
       Pooled p;
       for (const auto& r : res)
         if (!r.solves.empty() && r.solves[mi][li].ok) p.add(r.solves[mi][li]);
-      by_limit.add_row({names[mi], s.mc.mag_limits[li], std::int64_t(p.z.size()), mean(p.n), rms(p.c), rms(p.z),
+      by_limit.add_row({names[mi], limits[li], std::int64_t(p.z.size()), mean(p.n), rms(p.c), rms(p.z),
                         p.cross_noise(), stdev(p.z)});
-      ser.x.push_back(s.mc.mag_limits[li]);
+      ser.x.push_back(limits[li]);
       ser.y.push_back(p.cross_noise());
     }
     vs_limit.push_back(ser);
   }
+  return {std::move(by_limit), std::move(vs_limit)};
+}
 
-  // Distribution of the cross-boresight error per model about its bias (histogram, 40 bins).
+// Distribution of the cross-boresight error per model about its bias (histogram, 40 bins).
+std::vector<experiments::PlotSeries> error_histogram(const std::vector<FrameResult>& res, const Models& models,
+                                                     const io::Table& summary, std::size_t main) {
+  const auto& names = models.names;
+  const std::size_t M = names.size();
   std::vector<std::array<double, 2>> bias(M);
   for (std::size_t mi = 0; mi < M; ++mi) bias[mi] = {summary.real(3 * mi, 3), summary.real(3 * mi + 1, 3)};
   std::vector<experiments::PlotSeries> hist;
@@ -555,7 +627,7 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
     experiments::PlotSeries ser;
     ser.label = names[mi];
     ser.style = experiments::PlotSeries::Style::Line;
-    ser.color = colours[mi % 7];
+    ser.color = kColours[mi % 7];
     std::vector<double> count(nb, 0.0);
     int total = 0;
     for (const auto& r : res) {
@@ -571,8 +643,29 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
     }
     hist.push_back(ser);
   }
+  return hist;
+}
 
-  // ---------------------------------------------------------------- write
+// The report and every file of the run folder; returns the terminal summary.
+std::string write_outputs(const AttitudeMcScenario& s, const Models& models, const std::vector<FrameResult>& res,
+                          io::OutputDir& out, std::size_t main, double f_px, int W) {
+  const auto& names = models.names;
+  const auto& sets = models.sets;
+  const auto& notes = models.notes;
+  const std::size_t M = names.size(), L = s.mc.mag_limits.size(), field_index = models.field_index;
+  const int frames = int(res.size());
+  int identified = 0, frames_false = 0, false_ids = 0, matched = 0;
+  for (const auto& r : res) {
+    identified += r.identified;
+    frames_false += r.false_ids > 0;
+    false_ids += r.false_ids;
+    matched += r.matched;
+  }
+  const io::Table per_frame = per_frame_table(res, models, main);
+  const io::Table summary = summary_table(res, models, main, f_px, W);
+  const auto [by_stars, vs_stars] = by_stars_table(res, models, main);
+  const auto [by_limit, vs_limit] = by_limit_table(res, models, s.mc.mag_limits);
+  const std::vector<experiments::PlotSeries> hist = error_histogram(res, models, summary, main);
   io::write_text_atomic(out.path("attitudes.csv"), per_frame.to_csv());
   io::write_text_atomic(out.path("summary.csv"), summary.to_csv());
   io::write_text_atomic(out.path("by_stars.csv"), by_stars.to_csv());
@@ -662,8 +755,36 @@ std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions
      << "![noise against the stars used](plots/error_vs_stars.png)\n";
   if (L > 1) md << "![noise against the magnitude limit](plots/error_vs_mag_limit.png)\n";
   io::write_text_atomic(out.path("report.md"), md.str());
-  out.commit();
   return o.str();
+}
+
+
+}  // namespace
+
+std::string run_attitude_mc(const AttitudeMcScenario& s, const AttitudeMcOptions& opt) {
+  if (opt.out_dir.empty()) throw InputError("attitude: --out FOLDER is required");
+  const int frames = s.mc.attitudes;
+  const std::uint64_t seed = s.calibration.base.seed;
+  scene::check_frame_memory(s.map.base);
+  experiments::MicrostepScenario cal = s.calibration;
+  cal.base.seed = seed;
+  const Models models = fit_models(s, cal, opt.monitor);
+
+  const starmap::Starmap map(s.map);
+  io::OutputDir out(opt.out_dir, {opt.force, "attitude"});
+  const FrameSolver solver(s, cal, map, models, seed);
+  std::vector<FrameResult> res(static_cast<std::size_t>(frames));
+  std::atomic<std::uint64_t> done{0};
+  opt.monitor.progress("attitudes", 0, std::uint64_t(frames));
+  starsim::parallel_for(0, frames, [&](int k) {
+    res[std::size_t(k)] = solver.solve(k);
+    opt.monitor.progress("attitudes", done.fetch_add(1) + 1, std::uint64_t(frames));
+  });
+  opt.monitor.progress("attitudes", std::uint64_t(frames), std::uint64_t(frames));
+  const std::string summary =
+      write_outputs(s, models, res, out, s.mc.mag_limits.size() - 1, solver.focal_length_px(), solver.width_px());
+  out.commit();
+  return summary;
 }
 
 }  // namespace starsim::attitude

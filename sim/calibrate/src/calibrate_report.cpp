@@ -65,14 +65,13 @@ std::vector<TermRow> term_rows(const CalibrationSpec& spec, const Evaluation& e)
   return rows;
 }
 
-}  // namespace
+// The result tables of a calibration (the CSV files).
+struct ResultTables {
+  Table params, profiles, targets, progress, directions;
+};
 
-std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_dir, const CalibrateOptions& options) {
-  io::OutputDir out(out_dir, {options.force, "calibrate"});
-  const CalibrationResult res = run_calibration(spec, options.monitor);
-  const Evaluation& best = res.best;
+ResultTables result_tables(const CalibrationSpec& spec, const CalibrationResult& res, const std::vector<TermRow>& rows) {
   const std::size_t P = spec.parameters.size();
-
   Table params("parameters", {{"parameter", "", ColumnType::Text},
                               {"key", "", ColumnType::Text},
                               {"min", "", ColumnType::Real},
@@ -97,7 +96,6 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
                               {"objective", "", ColumnType::Real}});
   for (std::size_t p = 0; p < P; ++p)
     for (const auto& [v, f] : res.parameters[p].profile) profiles.add_row({spec.parameters[p].label, v, f});
-  const auto rows = term_rows(spec, best);
   Table targets("targets", {{"target", "", ColumnType::Text},
                             {"bin", "", ColumnType::Text},
                             {"measured", "", ColumnType::Real},
@@ -135,7 +133,13 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
     directions.add_row(std::move(row));
   }
 
-  // The calibrated scenario: the base with the best values, its provenance first.
+  return {std::move(params), std::move(profiles), std::move(targets), std::move(progress), std::move(directions)};
+}
+
+// calibrated.toml: the base with the best values, its provenance first.
+std::string calibrated_toml(const CalibrationSpec& spec, const CalibrationResult& res, const std::vector<TermRow>& rows) {
+  const Evaluation& best = res.best;
+  const std::size_t P = spec.parameters.size();
   std::ostringstream cal;
   cal << "# Calibrated by `starsim calibrate " << spec.file << "` (" << spec.title << ") from " << spec.base_file
       << ",\n# objective chi^2 = " << num(best.objective, 6) << " over "
@@ -146,7 +150,13 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
         << num(res.parameters[p].sigma, 2) << ", " << res.parameters[p].status << ")\n";
   cal << "\n" << scenario_text_at(spec, best.theta);
 
-  // Report.
+  return cal.str();
+}
+
+// report.md.
+std::string report_markdown(const CalibrationSpec& spec, const CalibrationResult& res, const std::vector<TermRow>& rows) {
+  const Evaluation& best = res.best;
+  const std::size_t P = spec.parameters.size();
   std::ostringstream md;
   md << "# Calibration: " << spec.title << "\n\n";
   md << "Base `" << spec.base_file << "`, " << P << " parameters, " << spec.targets.size() << " targets ("
@@ -229,9 +239,12 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
   md << "\nFiles: parameters.csv, targets.csv, progress.csv (every evaluation), directions.csv, calibrate.json, "
         "profiles.csv, calibrated.toml (the base with the best values, ready for `starsim microstep`), "
         "calibration.toml, plots/progress.svg, plots/profiles.svg.\n";
-  const std::string report = md.str();
 
-  // Plots: the objective per evaluation, and each curve target.
+  return md.str();
+}
+
+// plots/progress.svg: the objective per evaluation and the best so far.
+std::string progress_svg(const CalibrationSpec& spec, const CalibrationResult& res) {
   experiments::PlotSpec pp;
   pp.title = "Calibration progress: " + spec.title;
   pp.x_label = "evaluation";
@@ -268,7 +281,13 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
       pp.title += " (" + std::to_string(failed) + " evaluation" + (failed > 1 ? "s" : "") +
                   " with unmeasurable figures not shown)";
   }
-  const std::string progress_svg = experiments::render_svg(pp);
+  return experiments::render_svg(pp);
+}
+
+// plots/profiles.svg: the slices through the best point.
+std::string profiles_svg(const CalibrationSpec& spec, const CalibrationResult& res) {
+  const Evaluation& best = res.best;
+  const std::size_t P = spec.parameters.size();
   experiments::PlotSpec ps;
   ps.title = "Slices through the best point: " + spec.title;
   ps.x_label = "parameter value, as a fraction of its range";
@@ -291,8 +310,14 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
       if (!sl.x.empty()) ps.series.push_back(sl);
     }
   }
-  const std::string profiles_svg = experiments::render_svg(ps);
 
+  return experiments::render_svg(ps);
+}
+
+// calibrate.json.
+nlohmann::json calibrate_json(const CalibrationSpec& spec, const CalibrationResult& res, const std::vector<TermRow>& rows) {
+  const Evaluation& best = res.best;
+  const std::size_t P = spec.parameters.size();
   nlohmann::json j;
   j["title"] = spec.title;
   j["base"] = spec.base_file;
@@ -314,22 +339,11 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
                           {"residual", std::isfinite(r.residual) ? nlohmann::json(r.residual) : nlohmann::json()},
                           {"excluded", r.excluded}});
   j["singular_values"] = res.singular_values;
+  return j;
+}
 
-  io::write_text_atomic(out.path("parameters.csv"), params.to_csv());
-  io::write_text_atomic(out.path("targets.csv"), targets.to_csv());
-  io::write_text_atomic(out.path("progress.csv"), progress.to_csv());
-  io::write_text_atomic(out.path("directions.csv"), directions.to_csv());
-  io::write_text_atomic(out.path("calibrate.json"), j.dump(2) + "\n");
-  io::write_text_atomic(out.path("calibrated.toml"), cal.str());
-  io::write_text_atomic(out.path("calibration.toml"), spec.text);
-  io::write_text_atomic(out.path("report.md"), report);
-  io::write_text_atomic(out.path("plots/progress.svg"), progress_svg);
-  io::write_bytes_atomic(out.path("plots/progress.png"), io::svg_to_png(progress_svg));
-  if (profiles.rows() > 0) {
-    io::write_text_atomic(out.path("profiles.csv"), profiles.to_csv());
-    io::write_text_atomic(out.path("plots/profiles.svg"), profiles_svg);
-    io::write_bytes_atomic(out.path("plots/profiles.png"), io::svg_to_png(profiles_svg));
-  }
+// plots/curve_NAME.svg + .png: each curve target's measured bins and the model at the best point.
+void write_curve_plots(const CalibrationSpec& spec, const Evaluation& best, io::OutputDir& out) {
   std::size_t k = 0;
   for (const auto& g : spec.targets) {
     if (!g.curve) {
@@ -368,6 +382,34 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
     io::write_text_atomic(out.path("plots/curve_" + file_part(g.name) + ".svg"), svg);
     io::write_bytes_atomic(out.path("plots/curve_" + file_part(g.name) + ".png"), io::svg_to_png(svg));
   }
+}
+
+}  // namespace
+
+std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_dir, const CalibrateOptions& options) {
+  io::OutputDir out(out_dir, {options.force, "calibrate"});
+  const CalibrationResult res = run_calibration(spec, options.monitor);
+  const std::vector<TermRow> rows = term_rows(spec, res.best);
+  const auto [params, profiles, targets, progress, directions] = result_tables(spec, res, rows);
+  const std::string report = report_markdown(spec, res, rows);
+  const std::string progress_plot = progress_svg(spec, res), profiles_plot = profiles_svg(spec, res);
+  const nlohmann::json j = calibrate_json(spec, res, rows);
+  io::write_text_atomic(out.path("parameters.csv"), params.to_csv());
+  io::write_text_atomic(out.path("targets.csv"), targets.to_csv());
+  io::write_text_atomic(out.path("progress.csv"), progress.to_csv());
+  io::write_text_atomic(out.path("directions.csv"), directions.to_csv());
+  io::write_text_atomic(out.path("calibrate.json"), j.dump(2) + "\n");
+  io::write_text_atomic(out.path("calibrated.toml"), calibrated_toml(spec, res, rows));
+  io::write_text_atomic(out.path("calibration.toml"), spec.text);
+  io::write_text_atomic(out.path("report.md"), report);
+  io::write_text_atomic(out.path("plots/progress.svg"), progress_plot);
+  io::write_bytes_atomic(out.path("plots/progress.png"), io::svg_to_png(progress_plot));
+  if (profiles.rows() > 0) {
+    io::write_text_atomic(out.path("profiles.csv"), profiles.to_csv());
+    io::write_text_atomic(out.path("plots/profiles.svg"), profiles_plot);
+    io::write_bytes_atomic(out.path("plots/profiles.png"), io::svg_to_png(profiles_plot));
+  }
+  write_curve_plots(spec, res.best, out);
   out.commit();
   return report;
 }

@@ -150,6 +150,26 @@ analysis::Axis axis_of(const std::string& a) { return a == "y" ? analysis::Axis:
 
 }  // namespace detail
 
+namespace {
+
+// [calibrate.optimizer]
+OptimizerSettings load_optimizer(const ParamTable& o) {
+  OptimizerSettings op;
+  op.global = o.get_choice("global", "direct_l", {"direct_l", "crs2", "isres", "none"});
+  op.local = o.get_choice("local", "bobyqa", {"bobyqa", "neldermead", "sbplx", "cobyla", "none"});
+  if (op.global == "none" && op.local == "none") o.fail("local", "global and local cannot both be \"none\"");
+  op.global_evaluations = int(o.get_int_in("global_evaluations", 60, 1, 100000));
+  op.local_evaluations = int(o.get_int_in("local_evaluations", 60, 1, 100000));
+  op.xtol_rel = o.get_double_in("xtol_rel", 1e-4, 1e-12, 0.5);
+  op.curvature_step = o.get_double_in("curvature_step", 0.02, 1e-6, 0.25);
+  op.profile_points = int(o.get_int_in("profile_points", 9, 0, 101));
+  if (op.profile_points == 1) o.fail("profile_points", "a slice needs 0 (none) or at least 2 points");
+  op.seed = std::uint64_t(o.get_int_in("seed", 1, 0, std::numeric_limits<long long>::max()));
+  return op;
+}
+
+}  // namespace
+
 CalibrationSpec parse_calibration(const std::string& text, const std::string& file, const std::string& dir,
                                   const std::vector<scene::Override>& overrides) {
   CalibrationSpec s;
@@ -171,18 +191,7 @@ CalibrationSpec parse_calibration(const std::string& text, const std::string& fi
   s.overrides.insert(s.overrides.end(), overrides.begin(), overrides.end());
   s.replicates = int(t.get_int_in("replicates", 4, 1, 100));
 
-  const ParamTable o = t.sub("optimizer");
-  auto& op = s.optimizer;
-  op.global = o.get_choice("global", "direct_l", {"direct_l", "crs2", "isres", "none"});
-  op.local = o.get_choice("local", "bobyqa", {"bobyqa", "neldermead", "sbplx", "cobyla", "none"});
-  if (op.global == "none" && op.local == "none") o.fail("local", "global and local cannot both be \"none\"");
-  op.global_evaluations = int(o.get_int_in("global_evaluations", 60, 1, 100000));
-  op.local_evaluations = int(o.get_int_in("local_evaluations", 60, 1, 100000));
-  op.xtol_rel = o.get_double_in("xtol_rel", 1e-4, 1e-12, 0.5);
-  op.curvature_step = o.get_double_in("curvature_step", 0.02, 1e-6, 0.25);
-  op.profile_points = int(o.get_int_in("profile_points", 9, 0, 101));
-  if (op.profile_points == 1) o.fail("profile_points", "a slice needs 0 (none) or at least 2 points");
-  op.seed = std::uint64_t(o.get_int_in("seed", 1, 0, std::numeric_limits<long long>::max()));
+  s.optimizer = load_optimizer(t.sub("optimizer"));
 
   const auto params = t.tables("parameter");
   if (params.empty()) t.fail("parameter", "give at least one [[calibrate.parameter]]");

@@ -46,9 +46,11 @@ GridMetric headline_metric(const FieldGridScenario& s) {
   return s.grid.metric == "rms" ? GridMetric::Rms : s.grid.metric == "sigma" ? GridMetric::Sigma : GridMetric::StdDx;
 }
 
-void summarise_fieldgrid(FieldGridResults& r) {
-  const FieldGridScenario& s = r.scenario;
-  const FieldGridParams& p = s.grid;
+namespace {
+
+// Per (policy, method, axis) and metric: means before and after, the
+// fractions of the cells helped and hurt, the worst cell.
+void policy_summaries(FieldGridResults& r) {
   // Cells by (policy, method, axis).
   std::map<std::tuple<std::string, std::string, int>, std::vector<const CellResult*>> by;
   for (const auto& c : r.cells) by[{c.policy, c.method, c.axis == Axis::X ? 0 : 1}].push_back(&c);
@@ -85,65 +87,93 @@ void summarise_fieldgrid(FieldGridResults& r) {
     return std::tie(a.metric, a.axis) < std::tie(b.metric, b.axis);
   });
 
-  const GridMetric M = headline_metric(s);
-  const std::string method = p.method, mname = metric_name(M);
-  auto summary = [&](const std::string& policy, const std::string& m, Axis a) -> const PolicySummary* {
+}
+
+// The findings of the headline metric: one sentence each, in r.findings.
+struct FindingWriter {
+  FieldGridResults& r;
+  GridMetric M;
+  std::string method, label;
+  std::ostringstream o;
+
+  const PolicySummary* summary(const std::string& policy, const std::string& m, Axis a) const {
     for (const auto& ps : r.summary)
       if (ps.policy == policy && ps.method == m && ps.axis == a && ps.metric == M) return &ps;
     return nullptr;
-  };
-  const std::string label = mname == "rms" ? "RMS position error" : mname == "sigma" ? "position error sigma" : "std(DX)";
-  std::ostringstream o;
-  auto add = [&](const char* kind, const std::string& axis) {
+  }
+  void add(const char* kind, const std::string& axis) {
     r.findings.push_back({kind, axis, o.str()});
     o.str("");
-  };
-  for (Axis a : {Axis::X, Axis::Y}) {
-    const std::string an = analysis::axis_name(a);
-    // Where the centre's formula stops helping.
-    double h_stop = 1e9, h_help = -1, h_hurt = 1e9;
-    int helped = 0, hurt = 0, n = 0, stop_ix = 0, stop_iy = 0;
-    for (const auto& c : r.cells) {
-      if (c.axis != a || c.policy != "centre" || c.method != method) continue;
-      const double h = optics::field_height_deg(s.x_deg(c.ix), s.y_deg(c.iy));
-      const int e = effect(*c.metric(M));
-      ++n;
-      if (e > 0) ++helped, h_help = std::max(h_help, h);
-      if (e <= 0 && h < h_stop) h_stop = h, stop_ix = c.ix, stop_iy = c.iy;
-      if (e < 0) ++hurt, h_hurt = std::min(h_hurt, h);
-    }
-    o << an << ": the centre's " << method << " formula helps the " << label << " in " << helped << " of " << n
-      << " cells (" << pct(double(helped) / n) << ")";
-    if (h_stop < 1e9)
-      o << "; it stops helping at field height " << deg(h_stop) << " deg (cell (" << deg(s.x_deg(stop_ix)) << ", "
-        << deg(s.y_deg(stop_iy)) << ") deg; the farthest cell it still helps is at " << (h_help >= 0 ? deg(h_help) : "-")
-        << " deg)";
-    else
-      o << ", out to the grid's corners";
-    if (hurt > 0) o << " and hurts in " << hurt << " cells, the nearest at " << deg(h_hurt) << " deg";
-    o << ".";
-    add("contour", an);
-    // Fractions helped / hurt by each policy.
-    o << an << ", " << label << " with " << method << ":";
-    for (const char* pol : {"centre", "field", "point"})
-      if (const PolicySummary* ps = summary(pol, method, a))
-        o << " " << pol << " helps " << pct(ps->helps) << " and hurts " << pct(ps->hurts) << " of the field (mean "
-          << fx(ps->mean_before) << " → " << fx(ps->mean_after) << " px);";
-    std::string t = o.str();
-    t.back() = '.';
-    o.str("");
-    o << t;
-    add("fraction", an);
-    for (const char* pol : {"centre", "field", "point"})
-      if (const PolicySummary* ps = summary(pol, method, a)) {
-        const CellResult* c = r.cell(ps->worst_ix, ps->worst_iy, a, pol, method);
-        const MetricCell& mc = *c->metric(M);
-        o << an << ": the worst cell for " << pol << " " << method << " is (" << deg(s.x_deg(c->ix)) << ", "
-          << deg(s.y_deg(c->iy)) << ") deg, " << label << " " << fx(mc.before) << " → " << fx(mc.after) << " px ("
-          << (mc.after >= mc.before ? "+" : "") << pct(mc.after / mc.before - 1.0) << ").";
-        add("worst", an);
-      }
   }
+};
+
+// Along one axis: where the centre's formula stops helping, the fractions
+// each policy helps and hurts, and each policy's worst cell.
+void axis_findings(FindingWriter& w, Axis a) {
+  const FieldGridScenario& s = w.r.scenario;
+  const GridMetric M = w.M;
+  const std::string& method = w.method;
+  const std::string& label = w.label;
+  FieldGridResults& r = w.r;
+  std::ostringstream& o = w.o;
+  auto summary = [&](const std::string& policy, const std::string& m, Axis a) { return w.summary(policy, m, a); };
+  auto add = [&](const char* kind, const std::string& axis) { w.add(kind, axis); };
+  const std::string an = analysis::axis_name(a);
+  // Where the centre's formula stops helping.
+  double h_stop = 1e9, h_help = -1, h_hurt = 1e9;
+  int helped = 0, hurt = 0, n = 0, stop_ix = 0, stop_iy = 0;
+  for (const auto& c : r.cells) {
+    if (c.axis != a || c.policy != "centre" || c.method != method) continue;
+    const double h = optics::field_height_deg(s.x_deg(c.ix), s.y_deg(c.iy));
+    const int e = effect(*c.metric(M));
+    ++n;
+    if (e > 0) ++helped, h_help = std::max(h_help, h);
+    if (e <= 0 && h < h_stop) h_stop = h, stop_ix = c.ix, stop_iy = c.iy;
+    if (e < 0) ++hurt, h_hurt = std::min(h_hurt, h);
+  }
+  o << an << ": the centre's " << method << " formula helps the " << label << " in " << helped << " of " << n
+    << " cells (" << pct(double(helped) / n) << ")";
+  if (h_stop < 1e9)
+    o << "; it stops helping at field height " << deg(h_stop) << " deg (cell (" << deg(s.x_deg(stop_ix)) << ", "
+      << deg(s.y_deg(stop_iy)) << ") deg; the farthest cell it still helps is at " << (h_help >= 0 ? deg(h_help) : "-")
+      << " deg)";
+  else
+    o << ", out to the grid's corners";
+  if (hurt > 0) o << " and hurts in " << hurt << " cells, the nearest at " << deg(h_hurt) << " deg";
+  o << ".";
+  add("contour", an);
+  // Fractions helped / hurt by each policy.
+  o << an << ", " << label << " with " << method << ":";
+  for (const char* pol : {"centre", "field", "point"})
+    if (const PolicySummary* ps = summary(pol, method, a))
+      o << " " << pol << " helps " << pct(ps->helps) << " and hurts " << pct(ps->hurts) << " of the field (mean "
+        << fx(ps->mean_before) << " → " << fx(ps->mean_after) << " px);";
+  std::string t = o.str();
+  t.back() = '.';
+  o.str("");
+  o << t;
+  add("fraction", an);
+  for (const char* pol : {"centre", "field", "point"})
+    if (const PolicySummary* ps = summary(pol, method, a)) {
+      const CellResult* c = r.cell(ps->worst_ix, ps->worst_iy, a, pol, method);
+      const MetricCell& mc = *c->metric(M);
+      o << an << ": the worst cell for " << pol << " " << method << " is (" << deg(s.x_deg(c->ix)) << ", "
+        << deg(s.y_deg(c->iy)) << ") deg, " << label << " " << fx(mc.before) << " → " << fx(mc.after) << " px ("
+        << (mc.after >= mc.before ? "+" : "") << pct(mc.after / mc.before - 1.0) << ").";
+      add("worst", an);
+    }
+}
+
+// The goal figure: the field model against the per-point fit, both axes.
+void recovery_finding(FindingWriter& w) {
+  const FieldGridScenario& s = w.r.scenario;
+  const FieldGridParams& p = s.grid;
+  const GridMetric M = w.M;
+  const std::string& method = w.method;
+  const std::string& label = w.label;
+  FieldGridResults& r = w.r;
+  std::ostringstream& o = w.o;
+  auto add = [&](const char* kind, const std::string& axis) { w.add(kind, axis); };
   // The goal figure: field model against the per-point fit, both axes.
   // Grid averages (both axes): 1 - mean(after) / mean(before) per policy.
   double before = 0, after_field = 0, after_point = 0;
@@ -167,7 +197,16 @@ void summarise_fieldgrid(FieldGridResults& r) {
   } else {
     r.field_recovery = std::numeric_limits<double>::quiet_NaN();
   }
-  // When the RMS is mostly a constant offset, say so: the pixel-frequency part is sigma.
+}
+
+// When the RMS is mostly a constant offset, say so: the pixel-frequency part is sigma.
+void offset_findings(FindingWriter& w) {
+  const GridMetric M = w.M;
+  const std::string& method = w.method;
+  FieldGridResults& r = w.r;
+  std::ostringstream& o = w.o;
+  auto summary = [&](const std::string& policy, const std::string& m, Axis a) { return w.summary(policy, m, a); };
+  auto add = [&](const char* kind, const std::string& axis) { w.add(kind, axis); };
   if (M == GridMetric::Rms)
     for (Axis a : {Axis::X, Axis::Y}) {
       const PolicySummary* rms = summary("none", "-", a);
@@ -190,7 +229,17 @@ void summarise_fieldgrid(FieldGridResults& r) {
       o << t;
       add("offset", analysis::axis_name(a));
     }
-  // The 2-D model against the 1-D one, when both are there.
+}
+
+// The 2-D model against the 1-D one, when both are there.
+void two_d_findings(FindingWriter& w) {
+  const FieldGridScenario& s = w.r.scenario;
+  const GridMetric M = w.M;
+  const std::string& method = w.method;
+  const std::string& label = w.label;
+  std::ostringstream& o = w.o;
+  auto summary = [&](const std::string& policy, const std::string& m, Axis a) { return w.summary(policy, m, a); };
+  auto add = [&](const char* kind, const std::string& axis) { w.add(kind, axis); };
   if (method != "fourier2d" && std::find(s.methods.begin(), s.methods.end(), "fourier2d") != s.methods.end() &&
       M != GridMetric::StdDx) {
     for (Axis a : {Axis::X, Axis::Y}) {
@@ -204,6 +253,20 @@ void summarise_fieldgrid(FieldGridResults& r) {
       add("two_d", analysis::axis_name(a));
     }
   }
+}
+
+}  // namespace
+
+void summarise_fieldgrid(FieldGridResults& r) {
+  policy_summaries(r);
+  const GridMetric M = headline_metric(r.scenario);
+  const std::string mname = metric_name(M);
+  FindingWriter w{r, M, r.scenario.grid.method,
+                  mname == "rms" ? "RMS position error" : mname == "sigma" ? "position error sigma" : "std(DX)", {}};
+  for (Axis a : {Axis::X, Axis::Y}) axis_findings(w, a);
+  recovery_finding(w);
+  offset_findings(w);
+  two_d_findings(w);
 }
 
 }  // namespace starsim::study::detail

@@ -115,11 +115,9 @@ std::string stem_of(const fs::path& p) {
   return (ext == ".fz" || ext == ".FZ") ? stem.stem().string() : stem.string();
 }
 
-}  // namespace
-
-std::string run_extract(const ExtractOptions& opt) {
-  if (opt.frames.empty()) throw InputError("extract: no frame given (starsim extract FRAME... --out DIR)");
-  if (opt.out_dir.empty()) throw InputError("extract: --out FOLDER is required");
+// Everything refused before the output folder is opened: the parameters
+// (named as the command line spells them), the frames, the model file.
+std::optional<analysis::LoadedSet> check_inputs(const ExtractOptions& opt) {
   try {
     opt.params.validate();
   } catch (const ParamError& e) {
@@ -153,6 +151,70 @@ std::string run_extract(const ExtractOptions& opt) {
     }
   }
 
+  return model;
+}
+
+// A frame's parameters: its header's GAIN and SATURATE unless given; a
+// warning for non-finite pixels.
+analysis::ExtractParams frame_params(const ExtractOptions& opt, const std::string& f, const io::FrameFile& ff) {
+  analysis::ExtractParams p = opt.params;
+  if (!opt.gain_given && ff.meta.gain_e_per_dn) {
+    const double g = *ff.meta.gain_e_per_dn;
+    if (!(std::isfinite(g) && g > 0))
+      throw InputError(f + ": header key 'GAIN': " + detail::round_trip(g) +
+                       " is not a gain (must be > 0 e-/DN): give --gain to use another");
+    p.gain_e_per_dn = g;
+  }
+  if (!opt.saturation_given && ff.meta.saturate_dn) {
+    const double s = *ff.meta.saturate_dn;
+    if (!(s > 0))
+      throw InputError(f + ": header key 'SATURATE': " + detail::round_trip(s) +
+                       " is not a saturation level (must be > 0 DN): give --saturation to use another");
+    p.saturation_dn = s;
+  }
+  {
+    std::size_t bad = 0;
+    for (int y = 0; y < ff.image.height(); ++y) {
+      const float* r = ff.image.row(y);
+      for (int x = 0; x < ff.image.width(); ++x) bad += !std::isfinite(r[x]);
+    }
+    if (bad)
+      opt.monitor.warning(f + ": " + std::to_string(bad) + " pixel(s) are not finite (inf or NaN): check the frame");
+  }
+  return p;
+}
+
+// extract.json: the settings used.
+nlohmann::json settings_json(const ExtractOptions& opt) {
+  const auto& p = opt.params;
+  return {
+      {"format", "starsim.extract"},
+      {"version", 1},
+      {"convention", "0-based, pixel centre at integer, x=column, y=row"},
+      {"background", {{"box_px", p.background.box_px}, {"filter_boxes", p.background.filter_boxes},
+                      {"clip_sigma", p.background.clip_sigma}}},
+      {"threshold_mode", p.threshold_mode == analysis::ThresholdMode::Fixed ? "fixed" : "sigma"},
+      {"k_sigma", p.k_sigma},
+      {"threshold_dn", p.threshold_dn},
+      {"filter_fwhm_px", p.filter_fwhm_px},
+      {"min_area_px", p.min_area_px},
+      {"max_area_px", p.max_area_px},
+      {"deblend", {{"nthresh", p.deblend.nthresh}, {"min_cont", p.deblend.min_cont}}},
+      {"roi_margin_px", p.roi_margin_px},
+      {"centroider", analysis::to_json(p.centroider)},
+      {"gain_e_per_dn", opt.gain_given ? nlohmann::json(p.gain_e_per_dn) : nlohmann::json("from the frame")},
+      {"saturation_dn", opt.saturation_given ? nlohmann::json(p.saturation_dn) : nlohmann::json("from the frame")},
+      {"model", opt.model_json.empty() ? nlohmann::json() : nlohmann::json(fs::path(opt.model_json).filename().string())},
+      {"frames", opt.frames.size()}};
+}
+
+}  // namespace
+
+std::string run_extract(const ExtractOptions& opt) {
+  if (opt.frames.empty()) throw InputError("extract: no frame given (starsim extract FRAME... --out DIR)");
+  if (opt.out_dir.empty()) throw InputError("extract: --out FOLDER is required");
+  const std::optional<analysis::LoadedSet> model = check_inputs(opt);
+
   io::OutputDir dir(opt.out_dir, {opt.force, "extract"});
   using io::ColumnType;
   io::Table frames("frames", {{"frame", "", ColumnType::Text},
@@ -173,30 +235,7 @@ std::string run_extract(const ExtractOptions& opt) {
     const std::string& f = opt.frames[k];
     opt.monitor.progress("frames", k, opt.frames.size());
     const io::FrameFile ff = io::read_frame_file(f);
-    analysis::ExtractParams p = opt.params;
-    if (!opt.gain_given && ff.meta.gain_e_per_dn) {
-      const double g = *ff.meta.gain_e_per_dn;
-      if (!(std::isfinite(g) && g > 0))
-        throw InputError(f + ": header key 'GAIN': " + detail::round_trip(g) +
-                         " is not a gain (must be > 0 e-/DN): give --gain to use another");
-      p.gain_e_per_dn = g;
-    }
-    if (!opt.saturation_given && ff.meta.saturate_dn) {
-      const double s = *ff.meta.saturate_dn;
-      if (!(s > 0))
-        throw InputError(f + ": header key 'SATURATE': " + detail::round_trip(s) +
-                         " is not a saturation level (must be > 0 DN): give --saturation to use another");
-      p.saturation_dn = s;
-    }
-    {
-      std::size_t bad = 0;
-      for (int y = 0; y < ff.image.height(); ++y) {
-        const float* r = ff.image.row(y);
-        for (int x = 0; x < ff.image.width(); ++x) bad += !std::isfinite(r[x]);
-      }
-      if (bad)
-        opt.monitor.warning(f + ": " + std::to_string(bad) + " pixel(s) are not finite (inf or NaN): check the frame");
-    }
+    const analysis::ExtractParams p = frame_params(opt, f, ff);
     analysis::Extraction ex;
     try {
       ex = analysis::extract(ff.image, p);
@@ -244,27 +283,7 @@ std::string run_extract(const ExtractOptions& opt) {
   opt.monitor.progress("frames", opt.frames.size(), opt.frames.size());
   io::write_text_atomic(dir.path("frames.csv"), frames.to_csv());
 
-  const auto& p = opt.params;
-  nlohmann::json settings = {
-      {"format", "starsim.extract"},
-      {"version", 1},
-      {"convention", "0-based, pixel centre at integer, x=column, y=row"},
-      {"background", {{"box_px", p.background.box_px}, {"filter_boxes", p.background.filter_boxes},
-                      {"clip_sigma", p.background.clip_sigma}}},
-      {"threshold_mode", p.threshold_mode == analysis::ThresholdMode::Fixed ? "fixed" : "sigma"},
-      {"k_sigma", p.k_sigma},
-      {"threshold_dn", p.threshold_dn},
-      {"filter_fwhm_px", p.filter_fwhm_px},
-      {"min_area_px", p.min_area_px},
-      {"max_area_px", p.max_area_px},
-      {"deblend", {{"nthresh", p.deblend.nthresh}, {"min_cont", p.deblend.min_cont}}},
-      {"roi_margin_px", p.roi_margin_px},
-      {"centroider", analysis::to_json(p.centroider)},
-      {"gain_e_per_dn", opt.gain_given ? nlohmann::json(p.gain_e_per_dn) : nlohmann::json("from the frame")},
-      {"saturation_dn", opt.saturation_given ? nlohmann::json(p.saturation_dn) : nlohmann::json("from the frame")},
-      {"model", opt.model_json.empty() ? nlohmann::json() : nlohmann::json(fs::path(opt.model_json).filename().string())},
-      {"frames", opt.frames.size()}};
-  io::write_text_atomic(dir.path("extract.json"), settings.dump(2) + "\n");
+  io::write_text_atomic(dir.path("extract.json"), settings_json(opt).dump(2) + "\n");
   dir.commit();
   return summary.str();
 }

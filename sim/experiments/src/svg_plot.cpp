@@ -68,14 +68,19 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
   return t;
 }
 
-std::string render_svg(const PlotSpec& spec) {
-  // A log x axis is drawn as a linear axis of log10(x).
-  PlotSpec p = spec;
-  if (p.x_log)
-    for (auto& s : p.series)
-      for (double& v : s.x) v = v > 0 ? std::log10(v) : std::nan("");
-  if (p.x_log && p.x_min) p.x_min = std::log10(*p.x_min);
-  if (p.x_log && p.x_max) p.x_max = std::log10(*p.x_max);
+namespace {
+
+// The plot area: the data range and where it is drawn.
+struct PlotArea {
+  double x0, x1, y0, y1;                              // data range
+  double L = 72, R = 16, T = 34, B = 48;  // margins (px)
+  double pw = 0, ph = 0, H = 0;           // plot size, image height (px)
+  double X(double v) const { return L + (v - x0) / (x1 - x0) * pw; }
+  double Y(double v) const { return T + (y1 - v) / (y1 - y0) * ph; }
+};
+
+// The data range of the series (and bands), the spec's limits, 5% headroom.
+PlotArea plot_area(const PlotSpec& p) {
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
   for (const auto& s : p.series) {
     if (s.x.size() != s.y.size()) throw std::invalid_argument("render_svg: series '" + s.label + "' x/y sizes differ");
@@ -114,15 +119,18 @@ std::string render_svg(const PlotSpec& spec) {
     y0 -= d;
     y1 += d;
   }
-  const double W = p.width_px, H = p.height_px;
-  const double L = 72, R = 16, T = 34, B = 48;  // margins
-  const double pw = W - L - R, ph = H - T - B;
-  auto X = [&](double v) { return L + (v - x0) / (x1 - x0) * pw; };
-  auto Y = [&](double v) { return T + (y1 - v) / (y1 - y0) * ph; };
+  PlotArea a{x0, x1, y0, y1};
+  a.pw = p.width_px - a.L - a.R;
+  a.ph = p.height_px - a.T - a.B;
+  a.H = p.height_px;
+  return a;
+}
 
-  std::ostringstream o;
-  open_svg(o, p.width_px, p.height_px, p.title, L + pw / 2);
-  // Grid, ticks and labels.
+// Grid, ticks, tick labels and axis labels.
+void draw_axes(std::ostringstream& o, const PlotSpec& p, const PlotArea& a) {
+  const double x0 = a.x0, x1 = a.x1, y0 = a.y0, y1 = a.y1, L = a.L, T = a.T, pw = a.pw, ph = a.ph, H = a.H;
+  auto X = [&](double v) { return a.X(v); };
+  auto Y = [&](double v) { return a.Y(v); };
   std::vector<double> xt = nice_ticks(x0, x1, 5);
   const auto yt = nice_ticks(y0, y1, 6);
   std::vector<std::string> xlabels;
@@ -170,7 +178,13 @@ std::string render_svg(const PlotSpec& spec) {
       << "</text>\n";
   }
   axis_labels(o, p.x_label, p.y_label, L + pw / 2, H - 10, T + ph / 2);
-  // Data, clipped to the plot area.
+}
+
+// The series, clipped to the plot area: bands first, under every line.
+void draw_series(std::ostringstream& o, const PlotSpec& p, const PlotArea& a) {
+  const double L = a.L, T = a.T, pw = a.pw, ph = a.ph;
+  auto X = [&](double v) { return a.X(v); };
+  auto Y = [&](double v) { return a.Y(v); };
   o << "<clipPath id=\"area\"><rect x=\"" << num(L) << "\" y=\"" << num(T) << "\" width=\"" << num(pw)
     << "\" height=\"" << num(ph) << "\"/></clipPath>\n<g clip-path=\"url(#area)\">\n";
   for (const auto& s : p.series) {  // bands first, under every line
@@ -204,7 +218,11 @@ std::string render_svg(const PlotSpec& spec) {
     }
   }
   o << "</g>\n";
-  // Legend (top right).
+}
+
+// The legend, top right.
+void draw_legend(std::ostringstream& o, const PlotSpec& p, const PlotArea& a) {
+  const double L = a.L, T = a.T, pw = a.pw;
   const double lx = L + pw - 8, ly = T + 8, lh = 15;
   double lw = 0;
   for (const auto& s : p.series) lw = std::max(lw, 6.2 * double(s.label.size()));
@@ -222,6 +240,24 @@ std::string render_svg(const PlotSpec& spec) {
         << "\"/>\n";
     o << "<text x=\"" << num(lx - lw + 30) << "\" y=\"" << num(yy + 4) << "\">" << escape(s.label) << "</text>\n";
   }
+}
+
+}  // namespace
+
+std::string render_svg(const PlotSpec& spec) {
+  // A log x axis is drawn as a linear axis of log10(x).
+  PlotSpec p = spec;
+  if (p.x_log)
+    for (auto& s : p.series)
+      for (double& v : s.x) v = v > 0 ? std::log10(v) : std::nan("");
+  if (p.x_log && p.x_min) p.x_min = std::log10(*p.x_min);
+  if (p.x_log && p.x_max) p.x_max = std::log10(*p.x_max);
+  const PlotArea a = plot_area(p);
+  std::ostringstream o;
+  open_svg(o, p.width_px, p.height_px, p.title, a.L + a.pw / 2);
+  draw_axes(o, p, a);
+  draw_series(o, p, a);
+  draw_legend(o, p, a);
   o << "</svg>\n";
   return o.str();
 }

@@ -105,10 +105,8 @@ nlohmann::json json_arg(const py::handle& h, const char* source) {
   return to_json(h);
 }
 
-}  // namespace
-
-void bind_analysis(py::module_& m) {
-  // ---------------------------------------------------------------- centroids
+// Centroid and Centroider.
+void bind_centroids(py::module_& m) {
   py::class_<an::Centroid>(m, "Centroid", "A star's measured position: full-frame pixels, 0-based, pixel (i, j) "
                                           "centred at (i, j).")
       .def_readonly("x", &an::Centroid::x, "Column, px.")
@@ -191,7 +189,10 @@ pystarsim.ParamError naming the key. Immutable and thread-safe.)doc")
           "Many stars of one image (GIL released): rois is an (n, 4) array; a dict of arrays x, y, flux, "
           "sigma_x, sigma_y, flags.")
       .def("__repr__", [](const PyCentroider& c) { return "Centroider(" + an::to_json(c.params).dump() + ")"; });
+}
 
+// extract() and square_window().
+void bind_extraction(py::module_& m) {
   m.def(
       "extract",
       [](const py::handle& image, const py::handle& centroider, double k_sigma, const py::handle& threshold_dn,
@@ -242,8 +243,10 @@ pystarsim.ParamError naming the key. Immutable and thread-safe.)doc")
         return py::make_tuple(w.x0, w.y0, w.width, w.height);
       }, py::arg("px"), py::arg("py"), py::arg("half_width_px"),
       "The ROI (x0, y0, width, height) of side 2 half_width_px + 1 centred on pixel (px, py).");
+}
 
-  // ---------------------------------------------------------------- series
+// Series, analyse() and subpixel().
+void bind_series(py::module_& m) {
   py::class_<an::AxisSeries>(m, "Series", R"doc(
 One micro-step run along one axis, analysed (Eq. 6-8 of Hu 2017): positions
 x_i, sub-pixel coordinates UX_i = x_i - floor(x_i), steps dx_i = x_{i+1} - x_i
@@ -286,8 +289,10 @@ UX of its start (step_ux). Built by analyse().)doc")
       "Analyse a micro-step run: per-position mean centroids along `axis` (px, at least 3), optional truth, "
       "standard errors and the across coordinate. ParamError on bad data.");
   m.def("subpixel", py::vectorize(&an::subpixel), py::arg("x"), "u = x - floor(x) in [0, 1) (Eq. 8 of Hu 2017).");
+}
 
-  // ---------------------------------------------------------------- models
+// Model and CorrectionSet.
+void bind_models(py::module_& m) {
   py::class_<an::CompensationModel, Held>(m, "Model", R"doc(
 A fitted pixel-frequency error model. Step domain: evaluate(u) predicts DX of a
 step starting at sub-pixel u (the seed's Eq. 10). Position domain:
@@ -348,7 +353,10 @@ correct() removes it. Immutable; JSON round trips are bit-identical.)doc")
           },
           py::arg("x"), py::arg("y"),
           "Corrected centroids (x', y'): x' = x - e_x(frac x, frac y), y' = y - e_y(frac y, frac x).");
+}
 
+// The fits, the methods table and the metrics.
+void bind_fits(py::module_& m) {
   m.def(
       "fit_step_model",
       [](const py::handle& runs, const std::string& method, int order, int harmonics, bool weighted) {
@@ -420,6 +428,16 @@ correct() removes it. Immutable; JSON round trips are bit-identical.)doc")
         return an::s_curve_amplitude(uu, ee);
       },
       py::arg("u"), py::arg("e"), "Amplitude of the S-curve's fundamental: the fit e = a0 + a1 sin 2 pi u + b1 cos 2 pi u.");
+}
+
+}  // namespace
+
+void bind_analysis(py::module_& m) {
+  bind_centroids(m);
+  bind_extraction(m);
+  bind_series(m);
+  bind_models(m);
+  bind_fits(m);
 }
 
 }  // namespace pystarsim

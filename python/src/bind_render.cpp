@@ -93,9 +93,8 @@ PyScene with_stars(const PyScene& s, const py::handle& x, const py::handle& y, c
   return out;
 }
 
-}  // namespace
-
-void bind_render(py::module_& m) {
+// Detector: the detector chain on arrays.
+void bind_detector(py::module_& m) {
   py::class_<starsim::detector::Detector, std::shared_ptr<starsim::detector::Detector>>(m, "Detector", R"doc(
 The detector chain of docs/physics.md section 7 (EMVA 1288 linear model): fill
 factor and PRNU, dark current and DSNU, shot noise, full well (clip or bloom),
@@ -139,7 +138,10 @@ a window gives the same values as the full frame.)doc")
           }, "(rows, columns) of the frame.")
       .def_property_readonly("noise_model", [](const starsim::detector::Detector& d) { return noise_model(d); },
                              "The camera's per-pixel noise in DN, the `noise` of a Centroider.");
+}
 
+// Scene: rendering frames and windows.
+void bind_scene(py::module_& m) {
   py::class_<PyScene>(m, "Scene", R"doc(
 Scene(scenario): the scenario's camera, detector, render settings and fixed
 stars ([[star]]), validated as `starsim render` validates them. Rendering any
@@ -249,6 +251,13 @@ copy); the GIL is released while they render.)doc")
       .def_property_readonly("frames", [](const PyScene& s) { return s.scenario.frames; }, "scene.frames.")
       .def_property_readonly("noise_model", [](const PyScene& s) { return noise_model(s.scene->detector()); },
                              "The camera's per-pixel noise in DN, the `noise` of a Centroider.");
+}
+
+}  // namespace
+
+void bind_render(py::module_& m) {
+  bind_detector(m);
+  bind_scene(m);
 }
 
 }  // namespace pystarsim

@@ -119,6 +119,42 @@ TEST_CASE("the 0 and 8 deg runs are plotted together before and after the centre
   CHECK(std::filesystem::exists(dir / "plots/table1_centre_edge.png"));
 }
 
+TEST_CASE("a scenario's [report.reference] figures are printed beside its Table 1 rows, under its name", "[report]") {
+  const std::string ref = "\n[report]\ntable1_centre = \"a\"\n[report.reference]\nname = \"lab\"\n"
+                          "note = \"Measured on the bench, 2026.\"\n"
+                          "centre = { before = 0.0321, polynomial_improvement = 0.5 }\n";
+  const MicrostepScenario s =
+      parse_microstep_scenario(small_scenario("positions = 24\nframes_per_position = 2\n", kThreeCalibrationRuns, ref),
+                               "r.toml");
+  REQUIRE(s.report.reference[0]);
+  CHECK(s.report.reference[0]->before == 0.0321);
+  CHECK(std::isnan(s.report.reference[0]->sine_after));
+  const auto dir = fresh_dir("report_reference");
+  const std::string md = write_microstep_report(compute_microstep(s), dir.string());
+  CHECK(md.find("simulated (lab in brackets)") != std::string::npos);
+  CHECK(md.find("(0.0321)") != std::string::npos);
+  CHECK(md.find("vs the lab's 0.0321") != std::string::npos);
+  CHECK(md.find("Measured on the bench, 2026.") != std::string::npos);
+  const io::CsvTable t1 = io::read_csv(dir / "table1.csv");
+  CHECK(t1.number(0, t1.column("before_seed")) == 0.0321);
+  CHECK(t1.number(0, t1.column("poly_improvement_seed")) == 0.5);
+  // A reference for a row without its run, and a figure out of range, are refused by key.
+  CHECK_THROWS_WITH(parse_microstep_scenario(small_scenario("", kThreeCalibrationRuns,
+                                                            "\n[report.reference]\nedge = { before = 0.03 }\n"),
+                                             "r.toml"),
+                    Catch::Contains("report.reference") && Catch::Contains("table1_edge"));
+  CHECK_THROWS_WITH(parse_microstep_scenario(small_scenario("", kThreeCalibrationRuns,
+                                                            "\n[report]\ntable1_centre = \"a\"\n"
+                                                            "[report.reference]\ncentre = { before = -1.0 }\n"),
+                                             "r.toml"),
+                    Catch::Contains("before"));
+  CHECK_THROWS_WITH(parse_microstep_scenario(small_scenario("", kThreeCalibrationRuns,
+                                                            "\n[report]\ntable1_centre = \"a\"\n"
+                                                            "[report.reference]\ncentre = { befor = 0.03 }\n"),
+                                             "r.toml"),
+                    Catch::Contains("befor"));
+}
+
 TEST_CASE("the report writes Markdown CSV JSON SVG and model files atomically", "[report]") {
   const std::string runs = kThreeCalibrationRuns + R"([[microstep.run]]
 name = "d"
@@ -144,7 +180,9 @@ start_ux = 0.3
   CHECK(steps.find("DX (std ") != std::string::npos);
   const io::CsvTable t1 = io::read_csv(dir / "table1.csv");
   CHECK(t1.rows() == 1);
-  CHECK(t1.number(0, t1.column("before_seed")) == 0.0419);
+  // No [report.reference]: the rows stand alone.
+  CHECK(t1.empty(0, t1.column("before_seed")));
+  CHECK(md.find(" in brackets)") == std::string::npos);
   const io::CsvTable run = io::read_csv(dir / "runs/d.csv");
   CHECK(run.rows() == 40);
   CHECK(run.number(5, run.column("mean_x")) == r.find("d")->measured.positions[5].mean_x);

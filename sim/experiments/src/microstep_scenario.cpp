@@ -367,6 +367,25 @@ ReportSettings load_report(const ParamTable& t, const MicrostepScenario& s) {
   r.table1_edge = run_key("table1_edge", true, false);
   r.table1_diagonal = run_key("table1_diagonal", false, true);
   r.plots = t.get_bool("plots", r.plots);
+  if (t.has_table("reference")) {
+    const ParamTable ref = t.sub("reference");
+    r.reference_name = ref.get_string("name", "reference");
+    if (r.reference_name.empty()) ref.fail("name", "give the name the report calls the figures by");
+    r.reference_note = ref.get_string("note", "");
+    const char* rows[3] = {"centre", "edge", "diagonal"};
+    const std::string* runs[3] = {&r.table1_centre, &r.table1_edge, &r.table1_diagonal};
+    for (int i = 0; i < 3; ++i) {
+      if (!ref.has_table(rows[i])) continue;
+      if (runs[i]->empty())
+        ref.fail(rows[i], std::string("a reference for a row without its run (give table1_") + rows[i] + ")");
+      const ParamTable q = ref.sub(rows[i]);
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      auto std_px = [&](const char* k) { return q.opt_double_in(k, 0.0, 1e3, "px").value_or(nan); };
+      auto fraction = [&](const char* k) { return q.opt_double_in(k, -1e6, 1.0).value_or(nan); };
+      r.reference[i] = ReferenceRow{std_px("before"), std_px("polynomial_after"), fraction("polynomial_improvement"),
+                                    std_px("sine_after"), fraction("sine_improvement")};
+    }
+  }
   return r;
 }
 

@@ -31,12 +31,6 @@ using nlohmann::json;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-const SeedRow kSeed[3] = {
-    {"0 deg", 0.0419, 0.0146, 0.652, 0.0198, 0.527},
-    {"8 deg", 0.0484, 0.0200, 0.587, 0.0281, 0.419},
-    {"45 deg trajectory", 0.0359, 0.0215, 0.401, kNaN, kNaN},
-};
-
 const char* kColors[] = {"#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"};
 
 std::string ax(Axis a) { return analysis::axis_name(a); }
@@ -106,23 +100,24 @@ std::string centroid_text(const MicrostepScenario& s) {
 struct Table1Row {
   std::string label, run;
   Axis axis;
-  int seed;  // index into kSeed
+  const ReferenceRow* ref;  // the scenario's reference figures for it, or nullptr
   const MethodResult *none, *poly, *sine;
 };
 
 std::vector<Table1Row> table1_rows(const MicrostepResults& r) {
   const ReportSettings& rs = r.scenario.report;
   std::vector<Table1Row> rows;
-  auto add = [&](const std::string& label, const std::string& run, Axis a, int seed) {
+  auto add = [&](const std::string& label, const std::string& run, Axis a, int ref) {
     if (run.empty()) return;
     const MethodResult* n = r.result(run, a, "none");
     if (!n) return;
-    rows.push_back({label, run, a, seed, n, r.result(run, a, "polynomial"), r.result(run, a, "sine")});
+    const ReferenceRow* f = ref >= 0 && rs.reference[ref] ? &*rs.reference[ref] : nullptr;
+    rows.push_back({label, run, a, f, n, r.result(run, a, "polynomial"), r.result(run, a, "sine")});
   };
   add("0° (centre, fitted and applied)", rs.table1_centre, Axis::X, 0);
   add("8° (edge, centre's formula)", rs.table1_edge, Axis::X, 1);
   add("45° trajectory, x part", rs.table1_diagonal, Axis::X, 2);
-  add("45° trajectory, y part", rs.table1_diagonal, Axis::Y, 2);
+  add("45° trajectory, y part", rs.table1_diagonal, Axis::Y, -1);  // the reference is of the x part
   return rows;
 }
 
@@ -148,16 +143,19 @@ void markdown_header(std::ostringstream& o, const MicrostepResults& r) {
 void markdown_table1(std::ostringstream& o, const MicrostepResults& r) {
   const auto rows = table1_rows(r);
   if (rows.empty()) return;
-  o << "## Table 1 of Hu 2017, simulated (seed in brackets)\n\n";
+  const ReportSettings& rs = r.scenario.report;
+  bool any = false;
+  for (const auto& row : rows) any = any || row.ref;
+  o << "## Table 1 of Hu 2017, simulated" << (any ? " (" + rs.reference_name + " in brackets)" : std::string()) << "\n\n";
   o << "std of the pixel-frequency error DX (px), the seed's figure of merit: before, and after the step-domain "
        "formula P(UX) of the reference run (dx_c = P(UX) - DX, Eq. 11).\n\n";
   o << "| row | axis | before | polynomial after | improvement | sine after | improvement |\n";
   o << "|---|---|---|---|---|---|---|\n";
   for (const auto& row : rows) {
-    const SeedRow& sd = kSeed[row.seed];
-    const bool seed_here = !(row.seed == 2 && row.axis == Axis::Y);  // the seed gives one 45 deg figure
-    auto b = [&](double sim, double seed, bool pct) {
-      return seed_here ? beside(sim, seed, pct) : (pct ? percent(sim) : fixed(sim)) + " (-)";
+    static const ReferenceRow kNone{kNaN, kNaN, kNaN, kNaN, kNaN};
+    const ReferenceRow& sd = row.ref ? *row.ref : kNone;
+    auto b = [&](double sim, double ref, bool pct) {
+      return row.ref ? beside(sim, ref, pct) : (pct ? percent(sim) : fixed(sim)) + (any ? " (-)" : "");
     };
     o << "| " << row.label << " (" << row.run << ") | " << ax(row.axis) << " | "
       << b(row.none->metrics.step.std_before, sd.before, false) << " | " << b(std_after(row.poly), sd.poly_after, false)
@@ -167,21 +165,22 @@ void markdown_table1(std::ostringstream& o, const MicrostepResults& r) {
   o << "\n";
   // What matches and what does not, in words.
   for (const auto& row : rows) {
-    if (row.seed == 2 && row.axis == Axis::Y) continue;
-    const SeedRow& sd = kSeed[row.seed];
+    if (!row.ref) continue;
+    const ReferenceRow& sd = *row.ref;
+    const std::string& name = rs.reference_name;
     const double b = row.none->metrics.step.std_before;
-    o << "- " << row.label << ": std(DX) before " << fixed(b) << " px vs the seed's " << fixed(sd.before) << " ("
+    o << "- " << row.label << ": std(DX) before " << fixed(b) << " px vs the " << name << "'s " << fixed(sd.before) << " ("
       << (b > sd.before ? "+" : "") << fixed(100 * (b / sd.before - 1), 1) << "%)";
     if (row.poly)
       o << "; polynomial improvement " << percent(impr(row.poly)) << " vs " << percent(sd.poly_improvement);
     if (row.sine && std::isfinite(sd.sine_improvement))
       o << ", sine " << percent(impr(row.sine)) << " vs " << percent(sd.sine_improvement) << " ("
-        << (impr(row.poly) > impr(row.sine) ? "polynomial better, as in the seed" : "sine better, unlike the seed")
+        << (impr(row.poly) > impr(row.sine) ? "polynomial better, as in the " + name : "sine better, unlike the " + name)
         << ")";
     o << ".\n";
   }
-  o << "\nThe embedded paper scenario is calibrated to the seed's 8 figures (`starsim calibrate "
-       "scenarios/calibrate/table1.toml`, README \"Calibration\"); for any other scenario they are predictions.\n\n";
+  if (!rs.reference_note.empty()) o << "\n" << rs.reference_note << "\n";
+  o << "\n";
 }
 
 void markdown_methods(std::ostringstream& o, const MicrostepResults& r) {
@@ -366,12 +365,11 @@ Table table1_table(const MicrostepResults& r) {
                      real("poly_improvement_seed", ""), real("sine_after_sim", "px"), real("sine_after_seed", "px"),
                      real("sine_improvement_sim", ""), real("sine_improvement_seed", "")});
   for (const auto& row : table1_rows(r)) {
-    const SeedRow& sd = kSeed[row.seed];
-    const bool seed_here = !(row.seed == 2 && row.axis == Axis::Y);
-    auto sd_or = [&](double v) { return seed_here ? v : kNaN; };
-    t.add_row({row.label, row.run, ax(row.axis), row.none->metrics.step.std_before, sd_or(sd.before),
-               std_after(row.poly), sd_or(sd.poly_after), impr(row.poly), sd_or(sd.poly_improvement),
-               std_after(row.sine), sd_or(sd.sine_after), impr(row.sine), sd_or(sd.sine_improvement)});
+    auto sd_or = [&](double ReferenceRow::*v) { return row.ref ? row.ref->*v : kNaN; };
+    t.add_row({row.label, row.run, ax(row.axis), row.none->metrics.step.std_before, sd_or(&ReferenceRow::before),
+               std_after(row.poly), sd_or(&ReferenceRow::poly_after), impr(row.poly),
+               sd_or(&ReferenceRow::poly_improvement), std_after(row.sine), sd_or(&ReferenceRow::sine_after),
+               impr(row.sine), sd_or(&ReferenceRow::sine_improvement)});
   }
   return t;
 }
@@ -409,8 +407,6 @@ json report_json(const MicrostepResults& r, const analysis::Provenance& prov) {
   j["convention"] = analysis::kSubpixelConvention;
   j["table1"] = json::array();
   for (const auto& row : table1_rows(r)) {
-    const SeedRow& sd = kSeed[row.seed];
-    const bool seed_here = !(row.seed == 2 && row.axis == Axis::Y);
     json t;
     t["row"] = row.label;
     t["run"] = row.run;
@@ -420,12 +416,12 @@ json report_json(const MicrostepResults& r, const analysis::Provenance& prov) {
                       {"polynomial_improvement", jnum(impr(row.poly))},
                       {"sine_after", jnum(std_after(row.sine))},
                       {"sine_improvement", jnum(impr(row.sine))}};
-    if (seed_here)
-      t["seed"] = {{"before", jnum(sd.before)},
-                   {"polynomial_after", jnum(sd.poly_after)},
-                   {"polynomial_improvement", jnum(sd.poly_improvement)},
-                   {"sine_after", jnum(sd.sine_after)},
-                   {"sine_improvement", jnum(sd.sine_improvement)}};
+    if (const ReferenceRow* ref = row.ref; ref)
+      t["seed"] = {{"before", jnum(ref->before)},
+                   {"polynomial_after", jnum(ref->poly_after)},
+                   {"polynomial_improvement", jnum(ref->poly_improvement)},
+                   {"sine_after", jnum(ref->sine_after)},
+                   {"sine_improvement", jnum(ref->sine_improvement)}};
     j["table1"].push_back(t);
   }
   j["runs"] = json::array();
@@ -598,7 +594,6 @@ void write_plots(const MicrostepResults& r, io::OutputDir& out) {
 
 }  // namespace
 
-const SeedRow& seed_table1(int row) { return kSeed[std::clamp(row, 0, 2)]; }
 
 analysis::Provenance model_provenance(const MicrostepScenario& s) {
   analysis::Provenance p;

@@ -33,14 +33,6 @@
 
 namespace starsim::experiments {
 
-// Hu 2017 Table 1 (std, px) and the 45 deg result of section 3.1; the 8 deg row
-// as the text and the improvements give it (0.0484, 0.0281; the table prints 0.484, 0.281).
-struct SeedRow {
-  const char* label;
-  double before, poly_after, poly_improvement, sine_after, sine_improvement;  // NaN: not given
-};
-const SeedRow& seed_table1(int row);  // 0: 0 deg, 1: 8 deg, 2: 45 deg trajectory
-
 // Provenance stored in every model file: centroider settings and the scenario.
 analysis::Provenance model_provenance(const MicrostepScenario& s);
 

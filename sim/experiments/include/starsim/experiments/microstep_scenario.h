@@ -142,9 +142,23 @@ struct CompensationSettings {
 // | table1_edge     | ""      | run of the 8 deg row (centre's formula)              |
 // | table1_diagonal | ""      | run of the 45 deg row (decomposed into x and y)      |
 // | plots           | true    | write SVG plots                                      |
+//
+// [report.reference]: published figures printed beside the simulated Table 1
+// rows (none: the rows stand alone). `name` is how the report calls them
+// ("seed": "vs the seed's 0.0419"); centre, edge and diagonal (its x part)
+// are tables of before, polynomial_after, sine_after (px, std of DX) and
+// polynomial_improvement, sine_improvement (fractions), each optional;
+// `note`, a paragraph printed after the comparison.
+// scenarios/paper/hu2017.toml holds the seed's Table 1.
+struct ReferenceRow {
+  double before, poly_after, poly_improvement, sine_after, sine_improvement;  // NaN: not given
+};
 struct ReportSettings {
   std::string table1_centre, table1_edge, table1_diagonal;
   bool plots = true;
+  std::string reference_name;                 // "" without a reference
+  std::string reference_note;                 // a paragraph printed after the comparison
+  std::optional<ReferenceRow> reference[3];   // centre, edge, diagonal
 };
 
 struct MicrostepScenario {

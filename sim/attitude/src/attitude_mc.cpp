@@ -279,111 +279,111 @@ class FrameSolver {
     const std::size_t M = models_.names.size(), L = s.mc.mag_limits.size(), main = L - 1;
     const std::size_t field_index = models_.field_index;
     auto direction = [this](double x, double y) { return this->direction(x, y); };
-  FrameResult r;
-  r.solves.assign(M, std::vector<Solve>(L));
-  r.cx.assign(M, {});
-  r.cy.assign(M, {});
-  starmap::StarmapFrame f = map.frame(k, seed);
-  const sky::Pointing pt = f.attitude.pointing();
-  r.ra = pt.ra_deg;
-  r.dec = pt.dec_deg;
-  r.roll = pt.roll_deg;
-  ImageF dn(base.frame());
-  base.with_stars(f.stars).render_into(dn, std::uint32_t(k), seed, &fixed);
-  const analysis::Extraction ex = analysis::extract(dn, xp);
-  r.detected = int(ex.sources.size());
+    FrameResult r;
+    r.solves.assign(M, std::vector<Solve>(L));
+    r.cx.assign(M, {});
+    r.cy.assign(M, {});
+    starmap::StarmapFrame f = map.frame(k, seed);
+    const sky::Pointing pt = f.attitude.pointing();
+    r.ra = pt.ra_deg;
+    r.dec = pt.dec_deg;
+    r.roll = pt.roll_deg;
+    ImageF dn(base.frame());
+    base.with_stars(f.stars).render_into(dn, std::uint32_t(k), seed, &fixed);
+    const analysis::Extraction ex = analysis::extract(dn, xp);
+    r.detected = int(ex.sources.size());
 
-  // The calibration's centroider in a window around each clean source.
-  std::vector<Source> src;
-  for (const auto& so : ex.sources) {
-    if (so.flags & (analysis::kSourceSaturated | analysis::kSourceFrameEdge | analysis::kSourceDeblended)) continue;
-    const Window w = analysis::square_window(so.peak_x, so.peak_y, half);
-    if (w.intersect(dn.window()) != w) continue;
-    const analysis::Centroid c = measurer.measure(crop(dn, w));
-    if (!c.ok()) continue;
-    Source q;
-    q.x = c.x;
-    q.y = c.y;
-    const double sp = std::sqrt(0.5 * (c.sigma_x * c.sigma_x + c.sigma_y * c.sigma_y));
-    q.sigma_rad = (std::isfinite(sp) && sp > 0 ? sp : 0.05) / f_px;
-    src.push_back(q);
-  }
-  r.measured = int(src.size());
-  std::vector<Eigen::Vector3d> obs;
-  std::vector<double> sig;
-  for (const auto& q : src) {
-    obs.push_back(direction(q.x, q.y));
-    sig.push_back(q.sigma_rad);
-  }
-  const analysis::Identification id = analysis::identify_lost_in_space(obs, sig, index, idp);
-  r.identified = id.ok;
-  r.triangles = id.triangles_tried;
-  r.matched = id.matched;
-  if (!id.ok) return r;
-  // A false identification: the catalogue star it was taken for is not within 2 px of the centroid.
-  std::map<std::int64_t, std::size_t> truth_of_id;
-  for (std::size_t t = 0; t < f.truth.size(); ++t) truth_of_id[f.truth[t].id] = t;
-  std::vector<char> right(src.size(), 0);
-  for (std::size_t m = 0; m < src.size(); ++m) {
-    const int c = id.catalogue[m];
-    if (c < 0) continue;
-    const auto it = truth_of_id.find(stars[std::size_t(c)].id);
-    right[m] = it != truth_of_id.end() &&
-               std::hypot(f.truth[it->second].x_px - src[m].x, f.truth[it->second].y_px - src[m].y) < 2.0;
-    if (!right[m]) ++r.false_ids;
-    if (right[m]) src[m].truth = int(it->second);
-  }
-  const Eigen::Matrix3d truth = to_eigen(f.attitude.matrix());
-  std::vector<analysis::Point2> pts(src.size());
-  for (std::size_t m = 0; m < src.size(); ++m) pts[m] = {src[m].x, src[m].y};
-  for (std::size_t mi = 0; mi < M; ++mi) {
-    std::vector<analysis::Point2> corr;
-    if (mi == 0) {
-      corr = pts;
-    } else if (mi == field_index) {
-      // The field model at each star's field angles.
-      for (const auto& q : pts) {
-        const optics::FieldAngles fa = cam.field_angles(q.x, q.y);
-        const analysis::CorrectionSet here{field_x->at(fa.x_deg, fa.y_deg), field_y->at(fa.x_deg, fa.y_deg)};
-        const analysis::Point2 one[1] = {q};
-        corr.push_back(analysis::compensate(here, one)[0]);
-      }
-    } else {
-      corr = analysis::compensate(sets[mi], pts);
+    // The calibration's centroider in a window around each clean source.
+    std::vector<Source> src;
+    for (const auto& so : ex.sources) {
+      if (so.flags & (analysis::kSourceSaturated | analysis::kSourceFrameEdge | analysis::kSourceDeblended)) continue;
+      const Window w = analysis::square_window(so.peak_x, so.peak_y, half);
+      if (w.intersect(dn.window()) != w) continue;
+      const analysis::Centroid c = measurer.measure(crop(dn, w));
+      if (!c.ok()) continue;
+      Source q;
+      q.x = c.x;
+      q.y = c.y;
+      const double sp = std::sqrt(0.5 * (c.sigma_x * c.sigma_x + c.sigma_y * c.sigma_y));
+      q.sigma_rad = (std::isfinite(sp) && sp > 0 ? sp : 0.05) / f_px;
+      src.push_back(q);
     }
-    for (std::size_t li = 0; li < L; ++li) {
-      std::vector<Eigen::Vector3d> b, ref;
-      std::vector<double> sg;
-      for (std::size_t m = 0; m < src.size(); ++m) {
-        const int c = id.catalogue[m];
-        if (c < 0 || stars[std::size_t(c)].vmag > s.mc.mag_limits[li]) continue;
-        b.push_back(direction(corr[m].x, corr[m].y));
-        ref.push_back(dirs[std::size_t(c)]);
-        sg.push_back(src[m].sigma_rad);
-      }
-      Solve& so = r.solves[mi][li];
-      so.stars = int(b.size());
-      if (b.size() < 3) continue;
-      const analysis::AttitudeSolution a = analysis::solve_attitude(b, ref, sg);
-      if (!a.ok) continue;
-      so.ok = true;
-      so.err = analysis::attitude_error(a.rotation, truth) * kArcsecPerRad;
-      for (int ax = 0; ax < 3; ++ax) so.sigma[ax] = std::sqrt(a.covariance(ax, ax)) * kArcsecPerRad;
+    r.measured = int(src.size());
+    std::vector<Eigen::Vector3d> obs;
+    std::vector<double> sig;
+    for (const auto& q : src) {
+      obs.push_back(direction(q.x, q.y));
+      sig.push_back(q.sigma_rad);
     }
-    // Centroid errors of the correctly identified stars against their truth (per axis).
+    const analysis::Identification id = analysis::identify_lost_in_space(obs, sig, index, idp);
+    r.identified = id.ok;
+    r.triangles = id.triangles_tried;
+    r.matched = id.matched;
+    if (!id.ok) return r;
+    // A false identification: the catalogue star it was taken for is not within 2 px of the centroid.
+    std::map<std::int64_t, std::size_t> truth_of_id;
+    for (std::size_t t = 0; t < f.truth.size(); ++t) truth_of_id[f.truth[t].id] = t;
+    std::vector<char> right(src.size(), 0);
     for (std::size_t m = 0; m < src.size(); ++m) {
-      if (!right[m] || stars[std::size_t(id.catalogue[m])].vmag > s.mc.mag_limits[main]) continue;
-      const auto& t = f.truth[std::size_t(src[m].truth)];
-      r.cx[mi].push_back(corr[m].x - t.x_px);
-      r.cy[mi].push_back(corr[m].y - t.y_px);
+      const int c = id.catalogue[m];
+      if (c < 0) continue;
+      const auto it = truth_of_id.find(stars[std::size_t(c)].id);
+      right[m] = it != truth_of_id.end() &&
+                 std::hypot(f.truth[it->second].x_px - src[m].x, f.truth[it->second].y_px - src[m].y) < 2.0;
+      if (!right[m]) ++r.false_ids;
+      if (right[m]) src[m].truth = int(it->second);
+    }
+    const Eigen::Matrix3d truth = to_eigen(f.attitude.matrix());
+    std::vector<analysis::Point2> pts(src.size());
+    for (std::size_t m = 0; m < src.size(); ++m) pts[m] = {src[m].x, src[m].y};
+    for (std::size_t mi = 0; mi < M; ++mi) {
+      std::vector<analysis::Point2> corr;
       if (mi == 0) {
-        r.mag.push_back(stars[std::size_t(id.catalogue[m])].vmag);
-        r.w.push_back(1.0 / (src[m].sigma_rad * src[m].sigma_rad));
-        r.rad.push_back(std::hypot(src[m].x - cam.principal_x_px(), src[m].y - cam.principal_y_px()));
+        corr = pts;
+      } else if (mi == field_index) {
+        // The field model at each star's field angles.
+        for (const auto& q : pts) {
+          const optics::FieldAngles fa = cam.field_angles(q.x, q.y);
+          const analysis::CorrectionSet here{field_x->at(fa.x_deg, fa.y_deg), field_y->at(fa.x_deg, fa.y_deg)};
+          const analysis::Point2 one[1] = {q};
+          corr.push_back(analysis::compensate(here, one)[0]);
+        }
+      } else {
+        corr = analysis::compensate(sets[mi], pts);
+      }
+      for (std::size_t li = 0; li < L; ++li) {
+        std::vector<Eigen::Vector3d> b, ref;
+        std::vector<double> sg;
+        for (std::size_t m = 0; m < src.size(); ++m) {
+          const int c = id.catalogue[m];
+          if (c < 0 || stars[std::size_t(c)].vmag > s.mc.mag_limits[li]) continue;
+          b.push_back(direction(corr[m].x, corr[m].y));
+          ref.push_back(dirs[std::size_t(c)]);
+          sg.push_back(src[m].sigma_rad);
+        }
+        Solve& so = r.solves[mi][li];
+        so.stars = int(b.size());
+        if (b.size() < 3) continue;
+        const analysis::AttitudeSolution a = analysis::solve_attitude(b, ref, sg);
+        if (!a.ok) continue;
+        so.ok = true;
+        so.err = analysis::attitude_error(a.rotation, truth) * kArcsecPerRad;
+        for (int ax = 0; ax < 3; ++ax) so.sigma[ax] = std::sqrt(a.covariance(ax, ax)) * kArcsecPerRad;
+      }
+      // Centroid errors of the correctly identified stars against their truth (per axis).
+      for (std::size_t m = 0; m < src.size(); ++m) {
+        if (!right[m] || stars[std::size_t(id.catalogue[m])].vmag > s.mc.mag_limits[main]) continue;
+        const auto& t = f.truth[std::size_t(src[m].truth)];
+        r.cx[mi].push_back(corr[m].x - t.x_px);
+        r.cy[mi].push_back(corr[m].y - t.y_px);
+        if (mi == 0) {
+          r.mag.push_back(stars[std::size_t(id.catalogue[m])].vmag);
+          r.w.push_back(1.0 / (src[m].sigma_rad * src[m].sigma_rad));
+          r.rad.push_back(std::hypot(src[m].x - cam.principal_x_px(), src[m].y - cam.principal_y_px()));
+        }
       }
     }
-  }
-  return r;
+    return r;
   }
 
   double focal_length_px() const { return f_px_; }

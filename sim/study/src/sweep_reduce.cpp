@@ -224,8 +224,8 @@ void verdict_findings(const Slice& sl, const std::string& m) {
   for (int s : state) all_help = all_help && s == -1, all_hurt = all_hurt && s == 1;
   if (pts.size() > 1 && all_help)
     sl.add("helps_everywhere", m, "", pts.front(), pts.back(),
-        m + " helps at every point (" + change(0) + " at " + sl.at(pts.front()) + ", " + change(pts.size() - 1) +
-            " at " + sl.at(pts.back()) + ")");
+           m + " helps at every point (" + change(0) + " at " + sl.at(pts.front()) + ", " + change(pts.size() - 1) +
+               " at " + sl.at(pts.back()) + ")");
   if (pts.size() > 1 && all_hurt)
     sl.add("hurts_everywhere", m, "", pts.front(), pts.back(), m + " hurts at every point");
   // Verdicts with hysteresis: "helps" needs a significant decrease;
@@ -290,7 +290,7 @@ void verdict_findings(const Slice& sl, const std::string& m) {
       text = m + " " + verb;
     }
     sl.add(kind, m, "", pts[changes[i].last], pts[changes[i].first],
-        text + between(changes[i].last, changes[i].first));
+           text + between(changes[i].last, changes[i].first));
   }
 }
 
@@ -308,7 +308,7 @@ void crossover_findings(const Slice& sl, const std::vector<std::string>& present
         if (last != 0 && s != last) {
           const std::string better0 = last < 0 ? present[i] : present[j], better1 = s < 0 ? present[i] : present[j];
           sl.add("crossover", present[i], present[j], pts[last_i], pts[k],
-              better1 + " overtakes " + better0 + " between " + sl.at(pts[last_i]) + " and " + sl.at(pts[k]));
+                 better1 + " overtakes " + better0 + " between " + sl.at(pts[last_i]) + " and " + sl.at(pts[k]));
         }
         last = s;
         last_i = k;

@@ -39,11 +39,14 @@ int done(Common& c, const std::string& text) {
 
 constexpr unsigned kScenarioRun = Command::kOut | Command::kForce | Command::kPrintDefault | Command::kOverrides;
 
-const Registrar render{{"render", "render synthetic frames from a scenario", 10, kScenarioRun, true,
-                        "output folder (replaced as a whole by the new run)",
-                        "replace a non-empty --out folder that is not a starsim run",
-                        "print the embedded default scenario and exit", &scene::default_scenario_text,
-                        [](CLI::App& a) {
+const Registrar render{{.name = "render",
+                        .help = "render synthetic frames from a scenario",
+                        .order = 10,
+                        .takes = kScenarioRun,
+                        .out_required = true,
+                        .print_default_help = "print the embedded default scenario and exit",
+                        .default_text = &scene::default_scenario_text,
+                        .declare = [](CLI::App& a) {
                           auto path = std::make_shared<std::string>();
                           a.add_option("scenario", *path,
                                        "scenario TOML file (default: the embedded default scenario)");
@@ -61,9 +64,14 @@ const Registrar render{{"render", "render synthetic frames from a scenario", 10,
                         }}};
 
 const Registrar microstep{
-    {"microstep", "run turntable micro-step experiments and their report", 20, kScenarioRun, true,
-     "output folder (replaced as a whole by the new run)", "replace a non-empty --out folder that is not a starsim run",
-     "print the embedded paper scenario and exit", &experiments::default_microstep_scenario_text, [](CLI::App& a) {
+    {.name = "microstep",
+     .help = "run turntable micro-step experiments and their report",
+     .order = 20,
+     .takes = kScenarioRun,
+     .out_required = true,
+     .print_default_help = "print the embedded paper scenario and exit",
+     .default_text = &experiments::default_microstep_scenario_text,
+     .declare = [](CLI::App& a) {
        auto path = std::make_shared<std::string>();
        auto frames = std::make_shared<std::string>();
        a.add_option("scenario", *path,
@@ -85,11 +93,14 @@ const Registrar microstep{
      }}};
 
 const Registrar fieldgrid{
-    {"fieldgrid",
-     "micro-step runs over a grid of field points: compensation policies across the field of view, heat maps", 30,
-     kScenarioRun, true, "output folder (replaced as a whole by the new run)",
-     "replace a non-empty --out folder that is not a starsim run", "print the embedded wide-field scenario and exit",
-     &study::default_fieldgrid_scenario_text, [](CLI::App& a) {
+    {.name = "fieldgrid",
+     .help = "micro-step runs over a grid of field points: compensation policies across the field of view, heat maps",
+     .order = 30,
+     .takes = kScenarioRun,
+     .out_required = true,
+     .print_default_help = "print the embedded wide-field scenario and exit",
+     .default_text = &study::default_fieldgrid_scenario_text,
+     .declare = [](CLI::App& a) {
        auto path = std::make_shared<std::string>();
        a.add_option("scenario", *path,
                     "scenario TOML with a [fieldgrid] section (default: the embedded wide-field lens, "
@@ -105,11 +116,15 @@ const Registrar fieldgrid{
      }}};
 
 const Registrar starmap{
-    {"starmap",
-     "star maps of the real sky: a catalogue at an attitude, motion smear, FITS WCS, truth, quick-looks, ds9 regions",
-     40, kScenarioRun, true, "output folder (replaced as a whole by the new run)",
-     "replace a non-empty --out folder that is not a starsim run", "print the embedded star-map scenario and exit",
-     &starmap::default_starmap_scenario_text, [](CLI::App& a) {
+    {.name = "starmap",
+     .help = "star maps of the real sky: a catalogue at an attitude, motion smear, FITS WCS, truth, quick-looks, ds9 "
+             "regions",
+     .order = 40,
+     .takes = kScenarioRun,
+     .out_required = true,
+     .print_default_help = "print the embedded star-map scenario and exit",
+     .default_text = &starmap::default_starmap_scenario_text,
+     .declare = [](CLI::App& a) {
        auto path = std::make_shared<std::string>();
        auto random = std::make_shared<bool>(false);
        a.add_option("scenario", *path,
@@ -135,12 +150,15 @@ const Registrar starmap{
      }}};
 
 const Registrar attitude{
-    {"attitude",
-     "attitude error before and after each compensation model: a Monte Carlo of star maps, extraction, "
-     "identification, attitude",
-     50, kScenarioRun, true, "output folder (replaced as a whole by the new run)",
-     "replace a non-empty --out folder that is not a starsim run", "print the embedded Monte Carlo scenario and exit",
-     &attitude::default_attitude_mc_scenario_text, [](CLI::App& a) {
+    {.name = "attitude",
+     .help = "attitude error before and after each compensation model: a Monte Carlo of star maps, extraction, "
+             "identification, attitude",
+     .order = 50,
+     .takes = kScenarioRun,
+     .out_required = true,
+     .print_default_help = "print the embedded Monte Carlo scenario and exit",
+     .default_text = &attitude::default_attitude_mc_scenario_text,
+     .declare = [](CLI::App& a) {
        auto path = std::make_shared<std::string>();
        a.add_option("scenario", *path,
                     "scenario TOML with [sky], [montecarlo] and the micro-step calibration sections (default: the "
@@ -157,11 +175,13 @@ const Registrar attitude{
      }}};
 
 const Registrar calibrate{
-    {"calibrate",
-     "fit a micro-step scenario's unknown parameters to measured figures or curves (NLopt: a global method, then a "
-     "local one)",
-     60, Command::kOut | Command::kForce | Command::kOverrides, true, "output folder (replaced as a whole by the new run)",
-     "replace a non-empty --out folder that is not a starsim run", nullptr, nullptr, [](CLI::App& a) {
+    {.name = "calibrate",
+     .help = "fit a micro-step scenario's unknown parameters to measured figures or curves (NLopt: a global method, "
+             "then a local one)",
+     .order = 60,
+     .takes = Command::kOut | Command::kForce | Command::kOverrides,
+     .out_required = true,
+     .declare = [](CLI::App& a) {
        auto file = std::make_shared<std::string>();
        a.add_option("calibration", *file,
                     "calibration TOML with [calibrate], its parameters and targets (scenarios/calibrate/)")

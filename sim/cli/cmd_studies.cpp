@@ -17,11 +17,13 @@ struct SweepArgs {
 };
 
 const Registrar sweep{
-    {"sweep", "sweep error sources: one micro-step experiment per point, collected", 70,
-     Command::kOut | Command::kForce | Command::kOverrides, false,
-     "output folder (replaced as a whole when the sweep finishes)",
-     "replace a non-empty --out folder that is not a starsim run, and discard old checkpoints", nullptr, nullptr,
-     [](CLI::App& a) {
+    {.name = "sweep",
+     .help = "sweep error sources: one micro-step experiment per point, collected",
+     .order = 70,
+     .takes = Command::kOut | Command::kForce | Command::kOverrides,
+     .out_help = "output folder (replaced as a whole when the sweep finishes)",
+     .force_help = "replace a non-empty --out folder that is not a starsim run, and discard old checkpoints",
+     .declare = [](CLI::App& a) {
        auto s = std::make_shared<SweepArgs>();
        a.add_option("sweep", s->file, "sweep TOML file with a [sweep] section (scenarios/sweeps/)")->required();
        a.add_flag("--resume", s->resume, "finish an interrupted sweep from its checkpoints");
@@ -54,9 +56,13 @@ struct RegressArgs {
 };
 
 const Registrar regress{
-    {"regress", "rerun regression studies and compare with their baselines (exit 3 on a regression)", 80,
-     Command::kOut | Command::kForce | Command::kOverrides, false, "--shard: the shard's folder",
-     "--shard, --slurm: discard shard folders of another job", nullptr, nullptr, [](CLI::App& a) {
+    {.name = "regress",
+     .help = "rerun regression studies and compare with their baselines (exit 3 on a regression)",
+     .order = 80,
+     .takes = Command::kOut | Command::kForce | Command::kOverrides,
+     .out_help = "--shard: the shard's folder",
+     .force_help = "--shard, --slurm: discard shard folders of another job",
+     .declare = [](CLI::App& a) {
        auto r = std::make_shared<RegressArgs>();
        a.add_option("baselines", r->files,
                     "regression studies (STUDY.toml or STUDY.baseline.toml; default: scenarios/regress/*.toml)");
@@ -83,9 +89,12 @@ struct MergeArgs {
 };
 
 const Registrar merge_command{
-    {"merge", "reduce the shards of a sweep or regress job into the local run's result", 90,
-     Command::kOut | Command::kForce, false, "a sweep's result folder (replaced as a whole)",
-     "replace a non-empty --out folder that is not a starsim run", nullptr, nullptr, [](CLI::App& a) {
+    {.name = "merge",
+     .help = "reduce the shards of a sweep or regress job into the local run's result",
+     .order = 90,
+     .takes = Command::kOut | Command::kForce,
+     .out_help = "a sweep's result folder (replaced as a whole)",
+     .declare = [](CLI::App& a) {
        auto m = std::make_shared<MergeArgs>();
        a.add_option("shards", m->dirs, "shard folders, or folders holding them (a --slurm WORK folder)")->required();
        a.add_option("--junit", m->junit, "regress shards: also write the results as JUnit XML to this file");

@@ -70,11 +70,12 @@ struct ExtractArgs {
 };
 
 const Registrar extract{
-    {"extract",
-     "extract sources from frames (starsim's or a camera's): background mesh, deblending, centroids with "
-     "uncertainties, compensation",
-     110, Command::kOut | Command::kForce, false, "output folder (replaced as a whole by the new run)",
-     "replace a non-empty --out folder that is not a starsim run", nullptr, nullptr, [](CLI::App& a) {
+    {.name = "extract",
+     .help = "extract sources from frames (starsim's or a camera's): background mesh, deblending, centroids with "
+             "uncertainties, compensation",
+     .order = 110,
+     .takes = Command::kOut | Command::kForce,
+     .declare = [](CLI::App& a) {
        auto x = std::make_shared<ExtractArgs>();
        x->declare(a);
        return [x](Common& c) { return x->run(c); };
@@ -85,8 +86,12 @@ struct CompensateArgs {
 };
 
 const Registrar compensate{
-    {"compensate", "apply a fitted compensation model to a centroid table", 100, Command::kOut, false,
-     "output CSV (default: standard output)", nullptr, nullptr, nullptr, [](CLI::App& a) {
+    {.name = "compensate",
+     .help = "apply a fitted compensation model to a centroid table",
+     .order = 100,
+     .takes = Command::kOut,
+     .out_help = "output CSV (default: standard output)",
+     .declare = [](CLI::App& a) {
        auto p = std::make_shared<CompensateArgs>();
        a.add_option("model", p->model, "model JSON written by `starsim microstep`")->required();
        a.add_option("centroids", p->centroids, "CSV with x and y columns (0-based pixels)")->required();

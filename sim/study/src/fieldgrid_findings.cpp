@@ -116,8 +116,6 @@ void axis_findings(FindingWriter& w, Axis a) {
   const std::string& label = w.label;
   FieldGridResults& r = w.r;
   std::ostringstream& o = w.o;
-  auto summary = [&](const std::string& policy, const std::string& m, Axis a) { return w.summary(policy, m, a); };
-  auto add = [&](const char* kind, const std::string& axis) { w.add(kind, axis); };
   const std::string an = analysis::axis_name(a);
   // Where the centre's formula stops helping.
   double h_stop = 1e9, h_help = -1, h_hurt = 1e9;
@@ -141,26 +139,26 @@ void axis_findings(FindingWriter& w, Axis a) {
     o << ", out to the grid's corners";
   if (hurt > 0) o << " and hurts in " << hurt << " cells, the nearest at " << deg(h_hurt) << " deg";
   o << ".";
-  add("contour", an);
+  w.add("contour", an);
   // Fractions helped / hurt by each policy.
   o << an << ", " << label << " with " << method << ":";
   for (const char* pol : {"centre", "field", "point"})
-    if (const PolicySummary* ps = summary(pol, method, a))
+    if (const PolicySummary* ps = w.summary(pol, method, a))
       o << " " << pol << " helps " << pct(ps->helps) << " and hurts " << pct(ps->hurts) << " of the field (mean "
         << fx(ps->mean_before) << " → " << fx(ps->mean_after) << " px);";
   std::string t = o.str();
   t.back() = '.';
   o.str("");
   o << t;
-  add("fraction", an);
+  w.add("fraction", an);
   for (const char* pol : {"centre", "field", "point"})
-    if (const PolicySummary* ps = summary(pol, method, a)) {
+    if (const PolicySummary* ps = w.summary(pol, method, a)) {
       const CellResult* c = r.cell(ps->worst_ix, ps->worst_iy, a, pol, method);
       const MetricCell& mc = *c->metric(M);
       o << an << ": the worst cell for " << pol << " " << method << " is (" << deg(s.x_deg(c->ix)) << ", "
         << deg(s.y_deg(c->iy)) << ") deg, " << label << " " << fx(mc.before) << " → " << fx(mc.after) << " px ("
         << (mc.after >= mc.before ? "+" : "") << pct(mc.after / mc.before - 1.0) << ").";
-      add("worst", an);
+      w.add("worst", an);
     }
 }
 
@@ -173,7 +171,6 @@ void recovery_finding(FindingWriter& w) {
   const std::string& label = w.label;
   FieldGridResults& r = w.r;
   std::ostringstream& o = w.o;
-  auto add = [&](const char* kind, const std::string& axis) { w.add(kind, axis); };
   // The goal figure: field model against the per-point fit, both axes.
   // Grid averages (both axes): 1 - mean(after) / mean(before) per policy.
   double before = 0, after_field = 0, after_point = 0;
@@ -193,7 +190,7 @@ void recovery_finding(FindingWriter& w) {
       << fx(after_point / n) << " px (" << pct(1.0 - after_point / before) << "): it recovers "
       << pct(r.field_recovery) << " of the per-point improvement (goal: at least 90%, "
       << (r.field_recovery >= 0.9 ? "met" : "not met") << ").";
-    add("recovery", "-");
+    w.add("recovery", "-");
   } else {
     r.field_recovery = std::numeric_limits<double>::quiet_NaN();
   }
@@ -205,11 +202,9 @@ void offset_findings(FindingWriter& w) {
   const std::string& method = w.method;
   FieldGridResults& r = w.r;
   std::ostringstream& o = w.o;
-  auto summary = [&](const std::string& policy, const std::string& m, Axis a) { return w.summary(policy, m, a); };
-  auto add = [&](const char* kind, const std::string& axis) { w.add(kind, axis); };
   if (M == GridMetric::Rms)
     for (Axis a : {Axis::X, Axis::Y}) {
-      const PolicySummary* rms = summary("none", "-", a);
+      const PolicySummary* rms = w.summary("none", "-", a);
       const PolicySummary* sig = nullptr;
       for (const auto& ps : r.summary)
         if (ps.policy == "none" && ps.axis == a && ps.metric == GridMetric::Sigma) sig = &ps;
@@ -227,7 +222,7 @@ void offset_findings(FindingWriter& w) {
       t.back() = '.';
       o.str("");
       o << t;
-      add("offset", analysis::axis_name(a));
+      w.add("offset", analysis::axis_name(a));
     }
 }
 
@@ -238,19 +233,17 @@ void two_d_findings(FindingWriter& w) {
   const std::string& method = w.method;
   const std::string& label = w.label;
   std::ostringstream& o = w.o;
-  auto summary = [&](const std::string& policy, const std::string& m, Axis a) { return w.summary(policy, m, a); };
-  auto add = [&](const char* kind, const std::string& axis) { w.add(kind, axis); };
   if (method != "fourier2d" && std::find(s.methods.begin(), s.methods.end(), "fourier2d") != s.methods.end() &&
       M != GridMetric::StdDx) {
     for (Axis a : {Axis::X, Axis::Y}) {
-      const PolicySummary* f1 = summary("field", method, a);
-      const PolicySummary* f2 = summary("field", "fourier2d", a);
-      const PolicySummary* c2 = summary("centre", "fourier2d", a);
+      const PolicySummary* f1 = w.summary("field", method, a);
+      const PolicySummary* f2 = w.summary("field", "fourier2d", a);
+      const PolicySummary* c2 = w.summary("centre", "fourier2d", a);
       if (!f1 || !f2 || !c2) continue;
       o << analysis::axis_name(a) << ": the 2-D (UX, UY) model, field-dependent, leaves a mean " << label << " of "
         << fx(f2->mean_after) << " px (1-D " << method << ": " << fx(f1->mean_after) << " px; the centre's 2-D model: "
         << fx(c2->mean_after) << " px).";
-      add("two_d", analysis::axis_name(a));
+      w.add("two_d", analysis::axis_name(a));
     }
   }
 }

@@ -16,6 +16,7 @@
 
 #include "starsim/analysis/compensation_methods.h"
 #include "starsim/study/sweep_run.h"
+#include "sweep_detail.h"
 
 namespace starsim::study {
 
@@ -52,14 +53,8 @@ std::string pct(double f) {
   return b;
 }
 
-// Not significant (0), or the sign of a - b where |a - b| > 2 combined
-// standard errors and > 1% of |scale|.
 int significant(const Stat& a, const Stat& b, double scale) {
-  if (!std::isfinite(a.mean) || !std::isfinite(b.mean)) return 0;
-  const double d = a.mean - b.mean;
-  const double se = std::sqrt((std::isfinite(a.se) ? a.se * a.se : 0) + (std::isfinite(b.se) ? b.se * b.se : 0));
-  if (std::abs(d) > 2 * se && std::abs(d) > 0.01 * std::abs(scale)) return d > 0 ? 1 : -1;
-  return 0;
+  return detail::significant_difference(a.mean, a.se, b.mean, b.se, scale);
 }
 
 std::vector<Column> axis_columns(const SweepSpec& spec) {

@@ -12,6 +12,7 @@
 #include "starsim/experiments/svg_plot.h"
 #include "starsim/io/svg_raster.h"
 #include "starsim/study/sweep_run.h"
+#include "sweep_detail.h"
 
 namespace starsim::study {
 
@@ -183,12 +184,10 @@ std::vector<Plot> make_plots(const SweepPlan& plan, const SweepResults& r) {
               const auto [mean, se] = L.get(std::int64_t(pt.index), run, axis, m, metric);
               h.z[c] = mean;
               if (vs_none) {
-                // Not significant against the uncorrected value: within 2 standard
-                // errors of the difference, or within 1% (the findings' rule).
+                // Not significant against the uncorrected value (the findings' rule).
                 const auto [b, bse] = L.get(std::int64_t(pt.index), run, axis, "none", metric);
-                const double d = mean - b;
-                const double e = std::sqrt((std::isfinite(se) ? se * se : 0) + (std::isfinite(bse) ? bse * bse : 0));
-                h.faint[c] = std::isfinite(d) && !(std::abs(d) > 2 * e && std::abs(d) > 0.01 * std::abs(b));
+                h.faint[c] = std::isfinite(mean) && std::isfinite(b) &&
+                             detail::significant_difference(mean, se, b, bse, b) == 0;
               }
             }
             if (vs_none)

@@ -50,6 +50,8 @@ SYMBOLIZER=$(command -v llvm-symbolizer || command -v llvm-symbolizer-14 || true
 [[ -n $SYMBOLIZER ]] && export ASAN_SYMBOLIZER_PATH=$SYMBOLIZER
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:symbolize=1:strict_string_checks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1:symbolize=1}
+# Third-party leaks starsim cannot free (tests/lsan.supp says which and why).
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$ROOT/tests/lsan.supp}
 # Parser only or parser + use of the parsed scenario: see tests/fuzz/fuzz_scenario.cpp.
 export STARSIM_FUZZ_PARSE_ONLY=${STARSIM_FUZZ_PARSE_ONLY:-0}
 

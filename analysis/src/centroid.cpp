@@ -7,8 +7,8 @@
 namespace starsim::analysis {
 
 void NoiseModel::validate() const {
-  require(std::isfinite(gain_dn_per_e) && gain_dn_per_e > 0.0, "gain_dn_per_e",
-          "must be > 0 (DN per electron)");
+  require(std::isfinite(gain_e_per_dn) && gain_e_per_dn > 0.0, "gain_e_per_dn",
+          "must be > 0 (electrons per DN)");
   require(std::isfinite(offset_dn), "offset_dn", "must be finite");
   require(std::isfinite(read_noise_dn) && read_noise_dn >= 0.0, "read_noise_dn", "must be >= 0");
   require(std::isfinite(quantization_dn2) && quantization_dn2 >= 0.0, "quantization_dn2",

@@ -136,7 +136,7 @@ std::unique_ptr<Centroider> make_centroider(const CentroiderParams& p) {
 }
 
 json to_json(const NoiseModel& n) {
-  return {{"gain_dn_per_e", number(n.gain_dn_per_e)},
+  return {{"gain_e_per_dn", number(n.gain_e_per_dn)},
           {"offset_dn", number(n.offset_dn)},
           {"read_noise_dn", number(n.read_noise_dn)},
           {"quantization_dn2", number(n.quantization_dn2)},
@@ -146,7 +146,7 @@ json to_json(const NoiseModel& n) {
 NoiseModel noise_model_from_json(const json& j) {
   NoiseModel n;
   Reader r(j, "noise");
-  r.num("gain_dn_per_e", n.gain_dn_per_e);
+  r.num("gain_e_per_dn", n.gain_e_per_dn);
   r.num("offset_dn", n.offset_dn);
   r.num("read_noise_dn", n.read_noise_dn);
   r.num("quantization_dn2", n.quantization_dn2);

@@ -364,7 +364,7 @@ Extraction extract(const ImageF& img, const ExtractParams& p) {
     }
     if (masked) o.flags |= kSourceMaskedNeighbour;
     NoiseModel nm;
-    nm.gain_dn_per_e = std::isnan(p.gain_e_per_dn) ? 1e-300 : gain_dn_per_e;
+    nm.gain_e_per_dn = std::isnan(p.gain_e_per_dn) ? 1e300 : p.gain_e_per_dn;
     nm.offset_dn = 0.0;
     nm.read_noise_dn = std::max(o.rms_dn, 1e-12);
     nm.quantization_dn2 = 0.0;

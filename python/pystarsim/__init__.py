@@ -36,6 +36,7 @@ from ._core import (  # noqa: F401  (the public API)
     __version__,
     analyse,
     compensation_methods,
+    sensors,
     extract,
     fit_fourier2d,
     fit_position_model,
@@ -130,6 +131,6 @@ __all__ = [
     "__version__", "COMMANDS", "Centroid", "Centroider", "CorrectionSet", "Detector", "InputError", "Model", "OutputError",
     "ParamError", "Psf", "Result", "Scenario", "Scene", "Series", "StarsimWarning", "analyse", "compensation_methods",
     "extract", "fit_fourier2d",
-    "fit_position_model", "fit_step_model", "integrate_step_model", "run", "s_curve_amplitude", "square_window",
+    "fit_position_model", "fit_step_model", "integrate_step_model", "run", "s_curve_amplitude", "sensors", "square_window",
     "subpixel", "uncorrected_metrics",
 ]

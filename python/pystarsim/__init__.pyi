@@ -9,7 +9,7 @@ from ._core import (
     __version__ as __version__, analyse as analyse, compensation_methods as compensation_methods,
     extract as extract, fit_fourier2d as fit_fourier2d,
     fit_position_model as fit_position_model, fit_step_model as fit_step_model,
-    integrate_step_model as integrate_step_model, s_curve_amplitude as s_curve_amplitude,
+    integrate_step_model as integrate_step_model, s_curve_amplitude as s_curve_amplitude, sensors as sensors,
     square_window as square_window, subpixel as subpixel, uncorrected_metrics as uncorrected_metrics,
 )
 

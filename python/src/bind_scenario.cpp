@@ -87,6 +87,21 @@ starsim::study::SweepSpec load_sweep(const Source& s) {
 }
 
 void bind_scenario(py::module_& m) {
+  m.def(
+      "sensors",
+      [] {
+        py::list l;
+        for (const auto& b : starsim::scene::builtin_sensors()) {
+          py::dict d;
+          d["name"] = "builtin:" + b.name;
+          d["description"] = b.description;
+          d["toml"] = b.text;
+          l.append(d);
+        }
+        return l;
+      },
+      "The built-in sensors a scenario can name with `sensor = \"builtin:NAME\"`: name, description and the "
+      "sensor file's TOML text.");
   py::class_<Source>(m, "Scenario", R"doc(
 A scenario: the TOML text of a starsim run, and overrides of its keys.
 
@@ -157,14 +172,29 @@ Scenarios are immutable; with_set() returns a new one.)doc")
             return l;
           }, "The overrides, as the command line would spell them ('--set k=v', '--unset k').")
       .def("to_dict", [](const Source& s) {
-            // The effective document (overrides applied), as nested dicts.
-            auto doc = starsim::scene::make_document(s.text, s.name, s.overrides);
+            // The effective document (sensor merged, overrides applied), as nested dicts.
+            auto doc = starsim::scene::make_document(s.text, s.name, s.overrides, s.base_dir);
             return from_toml(doc.root);
-          }, "The effective document (overrides applied) as nested dicts: edit it and use Scenario.from_dict.")
+          }, "The effective document (its sensor merged in, overrides applied) as nested dicts: edit it and use "
+             "Scenario.from_dict.")
       .def("to_toml", [](const Source& s) {
-            if (s.overrides.empty()) return s.text;
-            return starsim::scene::make_document(s.text, s.name, s.overrides).text;
-          }, "The effective document as TOML text (the text itself when there are no overrides).")
+            return starsim::scene::make_document(s.text, s.name, s.overrides, s.base_dir).text;
+          }, "The effective document as TOML text (the text itself when it names no sensor and has no overrides).")
+      .def_property_readonly("sensor", [](const Source& s) {
+            // The sensor the effective document names, and the keys it changes (scene/sensor.h).
+            const auto doc = starsim::scene::make_document(s.text, s.name, s.overrides, s.base_dir);
+            const auto info = starsim::scene::describe_sensor(doc.root, s.name, s.base_dir);
+            py::dict d;
+            d["name"] = info.name;
+            d["description"] = info.description;
+            py::list changes;
+            for (const auto& c : info.changes) changes.append(c);
+            d["changes"] = changes;
+            d["summary"] = info.summary();
+            return d;
+          }, "The sensor the scenario names (`sensor = \"builtin:hu2017\"` or a path; name '' when it describes "
+             "its own): name, description, changes (the keys it sets to other values, as the reports list them) "
+             "and the reports' one-line summary.")
       .def("__repr__", [](const Source& s) {
         std::string r = "Scenario(" + s.name;
         if (!s.command.empty()) r += ", command=" + s.command;

@@ -98,13 +98,13 @@ const Registrar fieldgrid{
      .order = 30,
      .takes = kScenarioRun,
      .out_required = true,
-     .print_default_help = "print the embedded wide-field scenario and exit",
+     .print_default_help = "print the embedded field grid of the seed sensor and exit",
      .default_text = &study::default_fieldgrid_scenario_text,
      .declare = [](CLI::App& a) {
        auto path = std::make_shared<std::string>();
        a.add_option("scenario", *path,
-                    "scenario TOML with a [fieldgrid] section (default: the embedded wide-field lens, "
-                    "scenarios/fov/widefield.toml)");
+                    "scenario TOML with a [fieldgrid] section (default: the embedded grid of the seed sensor "
+                    "builtin:hu2017, scenarios/fieldgrid/hu2017.toml)");
        return [path](Common& c) {
          const auto scn = path->empty() ? study::default_fieldgrid_scenario(c.overrides)
                                         : study::load_fieldgrid_scenario(*path, c.overrides);
@@ -162,7 +162,7 @@ const Registrar attitude{
        auto path = std::make_shared<std::string>();
        a.add_option("scenario", *path,
                     "scenario TOML with [sky], [montecarlo] and the micro-step calibration sections (default: the "
-                    "embedded seed sensor, scenarios/attitude/seed_sensor_bsc.toml)");
+                    "embedded Monte Carlo of the seed sensor builtin:hu2017, scenarios/attitude/seed_sensor_bsc.toml)");
        return [path](Common& c) {
          attitude::AttitudeMcOptions opt;
          opt.out_dir = c.out;

@@ -1,8 +1,8 @@
 # study: sweeps of error sources over the micro-step experiment (sweep.h),
 # their runner with checkpoints (sweep_run.h), result tables (table.h),
-# reporters, and the field grid (fieldgrid.h). The wide-field scenario is
-# compiled in from scenarios/fov/widefield.toml.
-set(_fov ${PROJECT_SOURCE_DIR}/scenarios/fov/widefield.toml)
+# reporters, and the field grid (fieldgrid.h). The field grid's default is
+# compiled in from scenarios/fieldgrid/hu2017.toml.
+set(_fov ${PROJECT_SOURCE_DIR}/scenarios/fieldgrid/hu2017.toml)
 file(READ ${_fov} STARSIM_FIELDGRID_SCENARIO)
 configure_file(src/default_fieldgrid.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_fieldgrid.cpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_fov})

@@ -26,7 +26,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 NoiseModel unit_noise() {
   NoiseModel n;
-  n.gain_dn_per_e = 1.0;
+  n.gain_e_per_dn = 1.0;
   n.read_noise_dn = 1.0;
   return n;
 }
@@ -306,9 +306,9 @@ TEST_CASE("invalid centroider parameters throw ParamError naming the key", "[cen
         }) == "threshold_dn");
   CHECK(key_of([] {
           CogParams p;
-          p.noise.gain_dn_per_e = 0.0;
+          p.noise.gain_e_per_dn = 0.0;
           Cog c(p);
-        }) == "gain_dn_per_e");
+        }) == "gain_e_per_dn");
   CHECK(key_of([] {
           SquaredCogParams p;
           p.noise.read_noise_dn = 0.0;
@@ -388,7 +388,7 @@ TEST_CASE("centroider settings survive a JSON round trip and rebuild the same es
   CHECK(key_of({{"method", "threshold_cog"}, {"treshold_dn", 3}}) == "treshold_dn");
   CHECK(key_of({{"method", "barycentre"}}) == "method");
   CHECK(key_of({{"threshold_dn", 3}}) == "method");
-  CHECK(key_of({{"method", "cog"}, {"noise", {{"gain_dn_per_e", -1}}}}) == "gain_dn_per_e");
+  CHECK(key_of({{"method", "cog"}, {"noise", {{"gain_e_per_dn", -1}}}}) == "gain_e_per_dn");
   CHECK(key_of({{"method", "gauss_fit"}, {"control", {{"max_iterations", 2.5}}}}) == "max_iterations");
   CHECK(key_of({{"method", "windowed_cog"}, {"sigma_px", "wide"}}) == "sigma_px");
 }

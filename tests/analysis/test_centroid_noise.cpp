@@ -56,7 +56,7 @@ struct Run {
 const Run& run() {
   static const Run r = [] {
     NoiseModel noise;
-    noise.gain_dn_per_e = kGain;
+    noise.gain_e_per_dn = 1.0 / kGain;
     noise.offset_dn = kOffset;
     noise.read_noise_dn = kGain * kReadE;
     noise.quantization_dn2 = 1.0 / 12.0;

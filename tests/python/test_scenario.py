@@ -125,3 +125,23 @@ def test_relative_paths_resolve_against_the_files_folder(source_dir):
     lab = source_dir / "scenarios/examples/lab/lab.toml"
     s = ps.Scenario.from_file(str(lab))
     assert pathlib.Path(s.base_dir) == lab.parent
+
+
+def test_a_scenario_names_a_built_in_sensor_and_lists_what_it_changes():
+    names = [s["name"] for s in ps.sensors()]
+    assert "builtin:hu2017" in names
+    hu = next(s for s in ps.sensors() if s["name"] == "builtin:hu2017")
+    assert "Hu 2017" in hu["description"] and "[detector]" in hu["toml"]
+    for command in ("microstep", "fieldgrid", "attitude"):
+        assert ps.Scenario.default(command).sensor["name"] == "builtin:hu2017", command
+    s = ps.Scenario.default("microstep").with_set({"detector.read_noise_e": 50.0})
+    assert s.sensor["changes"] == ["detector.read_noise_e = 50.0 (sensor: 30.0)"]
+    assert s.to_dict()["psf"]["sigma_px"] == 0.4724  # the merged document holds the sensor's keys
+    own = ps.Scenario.from_toml(GOOD)
+    assert own.sensor["name"] == "" and "no `sensor` key" in own.sensor["summary"]
+
+
+def test_an_unknown_sensor_is_an_input_error_at_the_sensor_key():
+    s = ps.Scenario.from_toml('sensor = "builtin:nope"\n' + GOOD, name="s.toml")
+    with pytest.raises(ps.InputError, match=r"s.toml:1: key 'sensor': 'builtin:nope' is not a built-in sensor"):
+        ps.Scene(s)

@@ -186,6 +186,7 @@ TEST_CASE("Every render scenario shipped in scenarios/ loads without error", "[s
     // maps and calibrations are loaded by their own tests (test_experiments,
     // sweep_checks.py, test_regress, test_starmap, test_calibrate).
     if (e.path().extension() != ".toml") continue;
+    if (e.path().parent_path().filename() == "sensors") continue;  // sensors, not scenarios: test_sensor
     std::ifstream in(e.path());
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     bool other = false;

@@ -720,7 +720,8 @@ std::string write_outputs(const AttitudeMcScenario& s, const Models& models, con
   }
   for (const auto& n : notes) o << "note: " << n << "\n";
   std::ostringstream md;
-  md << "# Attitude Monte Carlo\n\n```\n" << o.str() << "```\n\n"
+  md << "# Attitude Monte Carlo\n\nSensor: " << s.calibration.base.sensor.summary() << ".\n\n```\n" << o.str()
+     << "```\n\n"
      << "Errors are rotation vectors of the estimated camera frame from the true one (x, y cross-boresight, z roll), "
         "from the stars brighter than V " << fmt(s.mc.mag_limits[main], 1)
      << ". Bias: mean over the frames; noise: standard deviation; covariance: the RMS of the uncorrected solution's "

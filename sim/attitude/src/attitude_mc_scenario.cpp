@@ -17,8 +17,8 @@ namespace {
 
 AttitudeMcScenario parse_attitude_mc_scenario(const std::string& text, const std::string& file_name,
                                               const std::string& base_dir, const std::vector<scene::Override>& overrides) {
-  const scene::Document doc = scene::make_document(text, file_name, overrides);
-  const scene::ParamTable root(doc.root, file_name, doc.origins);
+  const scene::Document doc = scene::make_document(text, file_name, overrides, base_dir);
+  const scene::ParamTable root(doc, file_name);
   root.set_driver("starsim attitude", scene::all_sections());
   if (root.has("attitude")) root.fail("attitude", "the Monte Carlo draws its attitudes (uniform on SO(3)): remove [attitude]");
   if (root.has("starmap")) root.fail("starmap", "not read by starsim attitude (it writes no frames): remove [starmap]");

@@ -24,10 +24,12 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const std::vector<std::string> kMetrics{"std_dx", "rms_error", "sigma_error", "s_curve", "locked_fraction",
                                         "scatter", "improvement_pct"};
 
-// The base's numeric value at a plain dotted key (no selectors), if any.
-std::optional<double> base_value(const std::string& text, const std::string& file, const std::string& key) {
+// The base's numeric value at a plain dotted key (no selectors), if any; a
+// key its sensor sets counts (scene/sensor.h).
+std::optional<double> base_value(const std::string& text, const std::string& file, const std::string& dir,
+                                 const std::string& key) {
   if (key.find('[') != std::string::npos) return std::nullopt;
-  const toml::table doc = scene::parse_toml(text, file);
+  const toml::table doc = scene::make_document(text, file, {}, dir).root;
   const toml::node_view<const toml::node> n = doc.at_path(key);
   if (!n || !n.is_number()) return std::nullopt;
   return n.value<double>();
@@ -56,7 +58,7 @@ Parameter load_parameter(const ParamTable& t, const CalibrationSpec& s) {
     if (*st < p.min || *st > p.max) t.fail("start", "must be within [min, max]");
     p.start = *st;
   } else {
-    const auto b = base_value(s.base_text, s.base_file, p.key);
+    const auto b = base_value(s.base_text, s.base_file, s.base_dir, p.key);
     p.start = b && *b >= p.min && *b <= p.max ? *b : 0.5 * (p.min + p.max);
   }
   if (const auto pr = t.opt_doubles("prior")) {

@@ -190,7 +190,7 @@ analysis::NoiseModel noise_model(const MicrostepScenario& s) {
   const auto& d = s.base.detector;
   analysis::NoiseModel n;
   if (s.microstep.image == ImageKind::MeanElectrons) {
-    n.gain_dn_per_e = 1.0;
+    n.gain_e_per_dn = 1.0;
     n.offset_dn = 0.0;
     n.read_noise_dn = d.noise.read_noise_e;
     n.quantization_dn2 = 1e-12;
@@ -445,8 +445,8 @@ MicrostepScenario parse_microstep_tables(const ParamTable& root, const std::stri
 MicrostepScenario parse_microstep_scenario(const std::string& text, const std::string& file_name,
                                            const std::string& base_dir,
                                            const std::vector<scene::Override>& overrides) {
-  const scene::Document doc = scene::make_document(text, file_name, overrides);
-  const ParamTable root(doc.root, file_name, doc.origins);
+  const scene::Document doc = scene::make_document(text, file_name, overrides, base_dir);
+  const ParamTable root(doc, file_name);
   root.set_driver("starsim microstep", scene::all_sections());
   MicrostepScenario s = parse_microstep_tables(root, doc.text, file_name, base_dir, true);
   root.check_unused();
@@ -461,7 +461,7 @@ MicrostepScenario load_microstep_scenario(const std::string& path, const std::ve
 
 analysis::NoiseModel dn_noise_model(const detector::DetectorParams& d) {
   analysis::NoiseModel n;
-  n.gain_dn_per_e = 1.0 / d.adc.gain_e_per_dn;
+  n.gain_e_per_dn = d.adc.gain_e_per_dn;
   n.offset_dn = d.adc.bias_dn;
   n.read_noise_dn = d.noise.read_noise_e / d.adc.gain_e_per_dn;
   n.quantization_dn2 = 1.0 / 12.0;

@@ -138,6 +138,7 @@ void markdown_header(std::ostringstream& o, const MicrostepResults& r) {
   if (s.base.camera.fov_x_deg) o << ", FOV " << fixed(*s.base.camera.fov_x_deg, 1) << "°";
   o << ", " << s.base.detector.adc.adc_bits << "-bit ADC. Centroid: " << centroid_text(s) << ". Star "
     << fixed(s.microstep.electrons, 0) << " e- per exposure.\n\n";
+  o << "Sensor: " << s.base.sensor.summary() << ".\n\n";
 }
 
 void markdown_table1(std::ostringstream& o, const MicrostepResults& r) {

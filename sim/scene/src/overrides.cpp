@@ -128,8 +128,24 @@ Override parse_unset(const std::string& key) {
   return o;
 }
 
+namespace {
+// Forgets `n` and every node under it (a replaced or removed subtree).
+void forget_tree(Origins& origins, const toml::node& n) {
+  origins.erase(&n);
+  if (const toml::table* t = n.as_table())
+    for (auto&& [k, v] : *t) forget_tree(origins, v);
+  if (const toml::array* a = n.as_array())
+    for (const toml::node& e : *a) forget_tree(origins, e);
+}
+}  // namespace
+
 Origins apply_overrides(toml::table& doc, const std::vector<Override>& overrides) {
   Origins origins;
+  apply_overrides(doc, overrides, origins);
+  return origins;
+}
+
+void apply_overrides(toml::table& doc, const std::vector<Override>& overrides, Origins& origins) {
   for (const Override& o : overrides) {
     const std::vector<Segment> path = parse_path(o);
     toml::table* t = &doc;
@@ -189,21 +205,21 @@ Origins apply_overrides(toml::table& doc, const std::vector<Override>& overrides
       if (!old)
         throw InputError(o.origin() + ": the scenario sets no key '" + (where.empty() ? key : where + "." + key) +
                          "' to remove");
-      origins.erase(old);
+      forget_tree(origins, *old);
       t->erase(key);
       continue;
     }
     const toml::table value = parse_value(o);
-    if (const toml::node* old = t->get(key)) origins.erase(old);  // about to be replaced
+    if (const toml::node* old = t->get(key)) forget_tree(origins, *old);  // about to be replaced
     t->insert_or_assign(key, *value.get("v"));
     origins[t->get(key)] = o.origin();
   }
-  return origins;
 }
 
-std::string to_toml_text(const toml::table& doc) {
+std::string to_toml_text(const toml::table& doc, const std::string& header) {
   std::ostringstream os;
-  os << "# the scenario with the command line's --set overrides applied\n" << doc << "\n";
+  os << "# " << (header.empty() ? "the scenario with the command line's --set overrides applied" : header) << "\n"
+     << doc << "\n";
   return os.str();
 }
 

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "starsim/core/error.h"
+#include "starsim/scene/scenario.h"
 
 namespace starsim::scene {
 
@@ -41,6 +42,28 @@ const char* toml_type_name(const toml::node& n) {
   }
 }
 
+namespace {
+KeyCensus* census = nullptr;
+
+// "microstep.run[3].name" -> "microstep.run.name".
+std::string without_indices(const std::string& path) {
+  std::string out;
+  int depth = 0;
+  for (char c : path) {
+    if (c == '[') ++depth;
+    else if (c == ']') --depth;
+    else if (depth == 0) out += c;
+  }
+  return out;
+}
+
+void note_key(const std::string& qualified, bool table) {
+  if (census) (table ? census->tables : census->values).insert(without_indices(qualified));
+}
+}  // namespace
+
+void set_key_census(KeyCensus* c) { census = c; }
+
 toml::table parse_toml(const std::string& text, const std::string& file) {
   try {
     return toml::parse(text, file);
@@ -55,6 +78,10 @@ ParamTable::ParamTable(const toml::table& root, std::string file, std::map<const
     : tbl_(&root), path_(), ctx_(std::make_shared<Context>()) {
   ctx_->file = std::move(file);
   ctx_->origins = std::move(origins);
+}
+
+ParamTable::ParamTable(const Document& doc, std::string file) : ParamTable(doc.root, std::move(file), doc.origins) {
+  ctx_->optional_sections = doc.sensor_sections;
 }
 
 std::string ParamTable::origin_of(const toml::node& n, std::size_t line) const {
@@ -95,6 +122,7 @@ void ParamTable::fail(const std::string& key, const std::string& reason) const {
 
 const toml::node* ParamTable::lookup(const std::string& key) const {
   ctx_->known[tbl_].insert(key);
+  note_key(qualified(key), false);
   const toml::node* n = tbl_->get(key);
   if (n) ctx_->used.insert(n);
   return n;
@@ -110,6 +138,7 @@ std::optional<double> ParamTable::opt_real(const std::string& key) const {
 
 bool ParamTable::has(const std::string& key) const {
   ctx_->known[tbl_].insert(key);
+  note_key(qualified(key), false);
   return tbl_->contains(key);
 }
 
@@ -256,11 +285,13 @@ const toml::array* ParamTable::opt_array(const std::string& key) const {
 
 bool ParamTable::has_table(const std::string& key) const {
   ctx_->known[tbl_].insert(key);
+  note_key(qualified(key), true);
   const toml::node* n = tbl_->get(key);
   return n && n->is_table();
 }
 
 ParamTable ParamTable::sub(const std::string& key) const {
+  note_key(qualified(key), true);
   const toml::node* n = lookup(key);
   if (!n) return ParamTable(&empty_, qualified(key), ctx_);
   if (!n->is_table()) fail(key, std::string("expected a table, got ") + toml_type_name(*n));
@@ -268,6 +299,7 @@ ParamTable ParamTable::sub(const std::string& key) const {
 }
 
 std::vector<ParamTable> ParamTable::tables(const std::string& key) const {
+  note_key(qualified(key), true);
   const toml::node* n = lookup(key);
   std::vector<ParamTable> out;
   if (!n) return out;
@@ -290,6 +322,7 @@ void ParamTable::check_table(const toml::table& t, const std::string& path) cons
       std::ostringstream os;
       const auto it = ctx_->known.find(&t);
       const bool asked = it != ctx_->known.end() && it->second.count(key);
+      if (path.empty() && !asked && ctx_->optional_sections.count(&v)) continue;  // a sensor section it does not read
       std::string best;
       std::size_t best_d = 4;  // suggest keys within edit distance 3
       // A misspelt override of a key the file has: suggest that key too.

@@ -406,11 +406,20 @@ const std::vector<std::string>& all_sections() {
   return s;
 }
 
-Document make_document(const std::string& text, const std::string& file_name, const std::vector<Override>& overrides) {
+Document make_document(const std::string& text, const std::string& file_name, const std::vector<Override>& overrides,
+                       const std::string& base_dir) {
   Document d;
   d.root = parse_toml(text, file_name);
-  d.origins = apply_overrides(d.root, overrides);
-  d.text = overrides.empty() ? text : to_toml_text(d.root);
+  d.sensor_sections = merge_sensor(d.root, d.origins, file_name, base_dir, overrides);
+  apply_overrides(d.root, overrides, d.origins);
+  if (!d.sensor_sections.empty() || d.root.contains("sensor")) {
+    const std::string name = d.root["sensor"].value_or(std::string());
+    d.text = to_toml_text(d.root, overrides.empty() ? "the scenario with its sensor (" + name + ") merged in"
+                                                    : "the scenario with its sensor (" + name +
+                                                          ") merged in and the command line's overrides applied");
+  } else {
+    d.text = overrides.empty() ? text : to_toml_text(d.root);
+  }
   return d;
 }
 
@@ -439,8 +448,8 @@ void check_frame_memory(const Scenario& s) {
 
 Scenario parse_scenario(const std::string& text, const std::string& file_name, const std::string& base_dir,
                         const std::vector<Override>& overrides) {
-  const Document doc = make_document(text, file_name, overrides);
-  const ParamTable t(doc.root, file_name, doc.origins);
+  const Document doc = make_document(text, file_name, overrides, base_dir);
+  const ParamTable t(doc, file_name);
   t.set_driver("starsim render", all_sections());
   Scenario s = parse_scenario_tables(t, doc.text, file_name, base_dir);
 
@@ -467,6 +476,9 @@ Scenario parse_scenario_tables(const ParamTable& t, const std::string& text, con
   Scenario s;
   s.file = file_name;
   s.text = text;
+  if (const auto name = t.opt_string("sensor")) s.sensor = describe_sensor(t.table(), t.where("sensor"), base_dir);
+  if (t.opt_strings("sensor_unset") && !s.sensor.name.size())  // applied by make_document (sensor.h)
+    t.fail("sensor_unset", "removes keys of the sensor the scenario names: there is no `sensor` key");
   s.frame_where = t.sub("camera").where("width_px") + ": key 'camera.width_px'";
 
   const ParamTable sc = t.sub("scene");

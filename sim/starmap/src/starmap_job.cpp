@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <filesystem>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iomanip>
 #include <optional>
 #include <sstream>
@@ -155,6 +155,11 @@ std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
     m.keywords = wcs.keywords;
     m.keywords.push_back({"DATE-OBS", 0.0, f.date_obs, "UTC start of the exposure", false});
     m.keywords.push_back({"MJD-OBS", f.mjd_obs, "", "[d] MJD (UTC) start of the exposure", false});
+    if (const std::string& sensor = s.base.sensor.name; !sensor.empty()) {  // the sensor it names (scene/sensor.h)
+      const std::string shown = sensor.size() <= 68 ? sensor : std::filesystem::path(sensor).filename().string();
+      m.keywords.push_back({"INSTRUME", 0.0, shown.substr(0, 68), "the starsim sensor (scenario key sensor)", false});
+      m.extras["sensor"] = sensor;
+    }
     if (s.base.camera.pixel_pitch_m) {
       const double pitch_um = *s.base.camera.pixel_pitch_m * 1e6;
       m.keywords.push_back({"FOCALLEN", cam.focal_length_px() * pitch_um * 1e-3, "", "[mm] focal length", false});

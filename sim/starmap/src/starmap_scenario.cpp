@@ -116,8 +116,8 @@ void load_output(const scene::ParamTable& t, StarmapOutputSpec& o) {
 
 StarmapScenario parse_starmap_scenario(const std::string& text, const std::string& file_name,
                                        const std::string& base_dir, const std::vector<scene::Override>& overrides) {
-  const scene::Document doc = scene::make_document(text, file_name, overrides);
-  const scene::ParamTable root(doc.root, file_name, doc.origins);
+  const scene::Document doc = scene::make_document(text, file_name, overrides, base_dir);
+  const scene::ParamTable root(doc, file_name);
   root.set_driver("starsim starmap", scene::all_sections());
   scene::Scenario base = scene::parse_scenario_tables(root, doc.text, file_name, base_dir);
   base.frames = int(root.sub("scene").get_int_in("frames", base.frames, 1, 1000000));

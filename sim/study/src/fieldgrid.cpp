@@ -102,8 +102,8 @@ bool FieldGridScenario::is_calibration(int ix, int iy) const {
 
 FieldGridScenario parse_fieldgrid_scenario(const std::string& text, const std::string& file_name,
                                            const std::string& base_dir, const std::vector<scene::Override>& overrides) {
-  const scene::Document doc = scene::make_document(text, file_name, overrides);
-  const scene::ParamTable root(doc.root, file_name, doc.origins);
+  const scene::Document doc = scene::make_document(text, file_name, overrides, base_dir);
+  const scene::ParamTable root(doc, file_name);
   root.set_driver("starsim fieldgrid", scene::all_sections());
   const scene::ParamTable comp = root.sub("compensation");
   for (const char* k : {"reference_x", "reference_y", "model", "form"})

@@ -201,6 +201,7 @@ std::string fieldgrid_markdown(const FieldGridResults& r) {
     << " deg), a run along x and one along y at each, " << p.replicates << " replicates; calibration grid "
     << p.calibration_nx << " x " << p.calibration_ny << ", field polynomial of degree " << p.field_degree
     << ". Headline: " << metric_label(M) << " with " << p.method << ".\n\n";
+  o << "Sensor: " << s.ms.base.sensor.summary() << ".\n\n";
   o << "## Findings\n\n";
   for (const auto& f : r.findings) o << "- " << f.text << "\n";
   o << "\n## Over the field (mean over cells)\n\n";

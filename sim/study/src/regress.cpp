@@ -75,6 +75,7 @@ std::string quoted(const std::string& s) {
 std::string hash_of(const SweepSpec& s, std::size_t file_overrides) {
   constexpr char sep = '\x1f';  // cannot occur in TOML text
   std::string all = s.base_text;
+  if (!s.base_sensor_text.empty()) all += sep + std::string("sensor=") + s.base_sensor_text;
   all += sep + std::string("mode=") + std::to_string(int(s.mode)) + ";replicates=" + std::to_string(s.replicates) +
          ";seeds=" + std::to_string(int(s.seeds));
   for (const auto& a : s.axes) {

@@ -194,6 +194,7 @@ BaseScenario load_base_scenario(const ParamTable& t, const std::string& dir) {
     }
     b.dir = p.has_parent_path() ? p.parent_path().string() : ".";
   }
+  b.sensor_text = scene::named_sensor_text(b.text, b.file, b.dir);
   return b;
 }
 
@@ -210,6 +211,7 @@ SweepSpec parse_sweep_section(const ParamTable& root, const std::string& text, c
   s.base = b.base;
   s.base_file = b.file;
   s.base_text = b.text;
+  s.base_sensor_text = b.sensor_text;
   s.base_dir = b.dir;
   // sweep.unset (keys of the base removed, e.g. microstep.electrons when an
   // axis sweeps microstep.peak_full_scale), then sweep.set (fixed overrides

@@ -211,6 +211,11 @@ std::string sweep_markdown(const SweepPlan& plan, const SweepResults& r) {
     << ", seeds " << (spec.seeds == SeedPolicy::Common ? "common" : "independent") << "). Axes:";
   for (const auto& a : spec.axes) o << " " << a.key << " (" << a.values.size() << " values)";
   o << ".\n";
+  {  // the base as the points see it before their axes
+    const auto doc = scene::make_document(spec.base_text, spec.base_file, spec.overrides, spec.base_dir);
+    const scene::SensorInfo sensor = scene::describe_sensor(doc.root, spec.base_file, spec.base_dir);
+    o << "\nSensor, before each point's axis values: " << sensor.summary() << ".\n";
+  }
   const bool se = spec.replicates > 1;
   for (const auto& run : spec.plot_runs)
     for (const auto& axis : run_axes_of(plan, run))
@@ -271,7 +276,7 @@ void write_sweep_files(const SweepPlan& plan, const SweepResults& r, io::OutputD
   io::write_text_atomic(out.path("sweep.toml"), plan.spec.text);
   // The base as the points saw it: with the --set overrides, before the axes.
   io::write_text_atomic(out.path("base.toml"),
-                        scene::make_document(plan.spec.base_text, plan.spec.base_file, plan.spec.overrides).text);
+                        scene::make_document(plan.spec.base_text, plan.spec.base_file, plan.spec.overrides, plan.spec.base_dir).text);
   for (const auto& p : make_plots(plan, r)) {
     io::write_text_atomic(out.path("plots/" + p.name + ".svg"), p.svg);
     const auto png = io::svg_to_png(p.svg);

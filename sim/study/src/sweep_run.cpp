@@ -25,7 +25,7 @@ std::string read_file(const fs::path& p) { return read_text_file(p, kMaxJsonByte
 
 // Any change of these makes the finished points another sweep's.
 std::string sweep_fingerprint(const SweepSpec& s) {
-  std::string all = s.text + '\0' + s.base_text;
+  std::string all = s.text + '\0' + s.base_text + '\0' + s.base_sensor_text;
   for (const auto& o : s.overrides) all += '\0' + o.origin();
   char b[24];
   std::snprintf(b, sizeof b, "%016llx", (unsigned long long)derive_seed(0x5eed5eedULL, all));

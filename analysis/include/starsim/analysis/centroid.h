@@ -25,11 +25,13 @@
 namespace starsim::analysis {
 
 // Per-pixel noise of a linear camera, in DN (EMVA 1288 linear model):
-//   var(f) = K * max(f - offset, 0) + read^2 + quantization
-// with f the pixel value in DN, K the system gain. Set the terms from the
-// camera's photon-transfer curve. Keys equal the scenario's [noise] keys.
+//   var(f) = max(f - offset, 0) / g + read^2 + quantization
+// with f the pixel value in DN and g the conversion gain in e-/DN (1/g is
+// EMVA 1288's system gain K in DN/e-). Set the terms from the camera's
+// photon-transfer curve. One gain convention everywhere: e-/DN, as the
+// scenario's detector.gain_e_per_dn, extract's --gain and FITS GAIN.
 struct NoiseModel {
-  double gain_dn_per_e = 1.0;             // K, DN per electron (> 0)
+  double gain_e_per_dn = 1.0;             // g, electrons per DN (> 0)
   double offset_dn = 0.0;                 // DN of a pixel with zero electrons (bias / black level)
   double read_noise_dn = 0.0;             // signal-independent noise (read, dark), DN rms (>= 0)
   double quantization_dn2 = 1.0 / 12.0;   // ADC quantisation variance, DN^2 (EMVA 1288: 1/12)
@@ -38,10 +40,10 @@ struct NoiseModel {
   // Variance (DN^2) of a pixel whose expected (or observed) value is f DN.
   double variance_dn2(double f) const {
     const double s = f - offset_dn;
-    return gain_dn_per_e * (s > 0.0 ? s : 0.0) + read_noise_dn * read_noise_dn + quantization_dn2;
+    return (1.0 / gain_e_per_dn) * (s > 0.0 ? s : 0.0) + read_noise_dn * read_noise_dn + quantization_dn2;
   }
   bool saturated(double f) const { return f >= saturation_dn; }
-  // Throws ParamError: gain_dn_per_e > 0, read_noise_dn >= 0, quantization_dn2 >= 0,
+  // Throws ParamError: gain_e_per_dn > 0, read_noise_dn >= 0, quantization_dn2 >= 0,
   // read_noise_dn^2 + quantization_dn2 > 0 (a zero-signal pixel must have a variance).
   void validate() const;
 };

@@ -50,9 +50,14 @@ Override parse_unset(const std::string& key);
 // "--set KEY=VALUE: reason" for a selector that matches nothing, a path
 // through a value that is not a table, or a key that is missing after a selector.
 Origins apply_overrides(toml::table& doc, const std::vector<Override>& overrides);
+// The same, on top of `origins` (nodes an override replaces or removes, and
+// everything under them, are forgotten).
+void apply_overrides(toml::table& doc, const std::vector<Override>& overrides, Origins& origins);
 
-// The document as TOML text (what a run records when overrides were applied).
-std::string to_toml_text(const toml::table& doc);
+// The document as TOML text (what a run records when overrides were applied),
+// after a one-line comment `header` (default: "the scenario with the command
+// line's --set overrides applied").
+std::string to_toml_text(const toml::table& doc, const std::string& header = "");
 
 // The commands' own options for scenario keys, declared once for every front
 // end: `starsim render --frames 3` and pystarsim's run("render", frames=3)

@@ -15,12 +15,17 @@
 
 namespace starsim::scene {
 
+struct Document;  // scenario.h
+
 class ParamTable {
  public:
   // `file` is the name used in messages; `root` must outlive the ParamTable.
   // `origins` names the nodes set by --set overrides (overrides.h): messages
   // about them cite the override instead of FILE:LINE.
   ParamTable(const toml::table& root, std::string file, std::map<const toml::node*, std::string> origins = {});
+  // A scenario document (scenario.h): its origins, and the sections its
+  // sensor provided, which check_unused() lets a command leave unread.
+  ParamTable(const Document& doc, std::string file);
 
   bool has(const std::string& key) const;
 
@@ -63,6 +68,8 @@ class ParamTable {
   // Full dotted name of `key` in this table, e.g. "detector.read_noise_e".
   std::string qualified(const std::string& key) const;
   const std::string& file() const { return ctx_->file; }
+  // The TOML table itself (read-only; reading it marks nothing used).
+  const toml::table& table() const { return *tbl_; }
   // "FILE:LINE" of this table, or of `key` in it when present.
   std::string where(const std::string& key = "") const;
 
@@ -86,6 +93,7 @@ class ParamTable {
     std::string file;
     std::string driver = "this command";
     std::map<const toml::node*, std::string> origins;
+    std::set<const toml::node*> optional_sections;
     std::vector<std::string> sections;
     std::set<const toml::node*> used;
     std::map<const toml::table*, std::set<std::string>> known;  // keys asked for, per table
@@ -109,6 +117,17 @@ const char* toml_type_name(const toml::node& n);
 std::string message_number(double v);
 
 // Parses TOML text; syntax errors become InputError "FILE:LINE: reason".
+// The key census, for the test that checks the key reference in README.md
+// against the loaders (tests/sim/test_key_reference.cpp): while a census is
+// open, every key any ParamTable is asked for is recorded as a dotted path
+// without array indices ("microstep.run.name"), tables apart from values.
+struct KeyCensus {
+  std::set<std::string> values;  // keys read as values (or asked whether present)
+  std::set<std::string> tables;  // keys read as tables or arrays of tables
+};
+// Opens (`c`) or closes (nullptr) the census; not thread-safe (tests only).
+void set_key_census(KeyCensus* c);
+
 toml::table parse_toml(const std::string& text, const std::string& file);
 
 }  // namespace starsim::scene

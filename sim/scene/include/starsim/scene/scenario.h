@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,7 @@
 #include "starsim/optics/psf.h"
 #include "starsim/optics/tabulated.h"
 #include "starsim/scene/overrides.h"
+#include "starsim/scene/sensor.h"
 
 namespace starsim::scene {
 
@@ -71,6 +73,7 @@ struct OutputSettings {
 struct Scenario {
   std::string file = "<default>";  // for messages
   std::string text;                // the TOML text (stored in outputs)
+  SensorInfo sensor;               // the `sensor` it names, and what it changes (sensor.h)
   std::string frame_where;         // "FILE:LINE: key 'camera.width_px'", for the frame-size checks
   double exposure_s = 0.1;
   int frames = 1;
@@ -123,15 +126,18 @@ void check_frame_memory(const Scenario& s);
 // The text of a scenario file (a regular file of at most kMaxScenarioBytes).
 std::string read_scenario_text(const std::string& path);
 
-// A scenario document ready for a loader: parsed, the overrides applied, and
-// the text to record (the file's text, or the effective document when
-// overrides were given).
+// A scenario document ready for a loader: parsed, its sensor merged in
+// (sensor.h), the overrides applied, and the text to record (the file's
+// text, or the effective document when it names a sensor or overrides were
+// given, so that a run folder's scenario reproduces the run by itself).
 struct Document {
   toml::table root;
   std::map<const toml::node*, std::string> origins;
+  std::set<const toml::node*> sensor_sections;  // sections wholly from the sensor: a command may leave them unread
   std::string text;
 };
-Document make_document(const std::string& text, const std::string& file_name, const std::vector<Override>& overrides);
+Document make_document(const std::string& text, const std::string& file_name, const std::vector<Override>& overrides,
+                       const std::string& base_dir = ".");
 
 // The embedded default scenario (scenarios/default.toml, compiled in).
 Scenario default_scenario(const std::vector<Override>& overrides = {});

@@ -102,7 +102,7 @@ FieldGridScenario load_fieldgrid_scenario(const std::string& path, const std::ve
 FieldGridScenario parse_fieldgrid_scenario(const std::string& text, const std::string& file_name,
                                            const std::string& base_dir = ".",
                                            const std::vector<scene::Override>& overrides = {});
-// The embedded wide-field scenario (scenarios/fov/widefield.toml, compiled in).
+// The embedded default (scenarios/fieldgrid/hu2017.toml, compiled in): the seed sensor builtin:hu2017.
 FieldGridScenario default_fieldgrid_scenario(const std::vector<scene::Override>& overrides = {});
 const std::string& default_fieldgrid_scenario_text();
 

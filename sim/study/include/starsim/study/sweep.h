@@ -72,6 +72,7 @@ struct SweepSpec {
   std::string base;        // as written: a path or "builtin:hu2017"
   std::string base_file;   // resolved path ("<builtin:hu2017>" for the embedded one)
   std::string base_text;   // the base scenario's text
+  std::string base_sensor_text;  // the text of the sensor it names ("" for none)
   std::string base_dir;
   SweepMode mode = SweepMode::Grid;
   std::vector<SweepAxis> axes;
@@ -121,6 +122,7 @@ struct BaseScenario {
   std::string file;  // resolved path ("<builtin:hu2017>" for the embedded one)
   std::string text;
   std::string dir;   // its folder (relative paths inside it)
+  std::string sensor_text;  // the text of the sensor it names ("" for none), for fingerprints
 };
 BaseScenario load_base_scenario(const scene::ParamTable& t, const std::string& dir);
 

@@ -62,9 +62,15 @@ class Result:
     tables  -- {name: table} for every CSV of the result folder, named by its
                path without '.csv' ("metrics", "runs/centre_x", ...). A table
                is a pandas DataFrame when pandas is installed (tables="auto"),
-               else a dict {column: numpy array}: int64 for integer columns,
-               float64 for numbers (empty cells NaN), str otherwise.
+               its units in DataFrame.attrs["units"], else a dict {column:
+               numpy array}. The tables the run computed come from memory,
+               exactly as it wrote them, each column of its own type (int64,
+               float64, str); any other CSV (a frames_csv angles.csv) is read
+               back: int64 for integer columns, float64 for numbers (empty
+               cells NaN), str otherwise.
     arrays  -- the same tables, always as dicts of numpy arrays.
+    units   -- {name: {column: unit}} of the tables from memory ("px",
+               "arcsec", "" for a dimensionless number or a label).
     models  -- {name: Model or CorrectionSet} for the fitted models' JSON files.
     texts   -- {file: text} for the Markdown, TOML and JSON files (report.md, ...).
     images  -- {name: float32 array} for the FITS frames (render, starmap).
@@ -77,6 +83,7 @@ class Result:
         self.summary: str = raw["summary"]
         self.out: Optional[str] = raw["out"]
         self.arrays: Dict[str, Dict[str, Any]] = raw["tables"]
+        self.units: Dict[str, Dict[str, str]] = raw["units"]
         self.models: Dict[str, Any] = raw["models"]
         self.texts: Dict[str, str] = raw["texts"]
         self.images: Dict[str, Any] = raw["images"]
@@ -85,7 +92,11 @@ class Result:
         use_pandas = tables == "pandas" or (tables == "auto" and _have_pandas())
         if use_pandas:
             import pandas as pd  # ImportError for tables="pandas" without pandas
-            self.tables: Dict[str, Any] = {k: pd.DataFrame(v) for k, v in self.arrays.items()}
+            self.tables: Dict[str, Any] = {}
+            for k, v in self.arrays.items():
+                df = pd.DataFrame(v)
+                df.attrs["units"] = dict(self.units.get(k, {}))
+                self.tables[k] = df
         else:
             self.tables = self.arrays
 

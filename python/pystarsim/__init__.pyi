@@ -21,6 +21,7 @@ class Result:
     out: Optional[str]
     tables: Dict[str, Any]              # DataFrame per table with pandas, else {column: ndarray}
     arrays: Dict[str, Dict[str, Any]]   # {table: {column: ndarray}}
+    units: Dict[str, Dict[str, str]]    # {table: {column: unit}} of the tables from memory
     models: Dict[str, Any]              # {name: Model | CorrectionSet}
     texts: Dict[str, str]
     images: Dict[str, Any]              # {name: float32 ndarray}

@@ -11,6 +11,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <sstream>
 
 #include "convert.h"
@@ -103,17 +105,37 @@ std::string key_of(const fs::path& rel) {
   return k.generic_string();
 }
 
-// Everything of a result folder a notebook wants: tables, texts, models, frames.
-py::dict read_folder(const fs::path& dir, bool images) {
+// A run's table from memory (io::TableCapture): numpy arrays of the
+// column's own type (int64, float64, str), no guessing from text.
+py::dict captured_arrays(const starsim::io::Table& t) {
+  py::module_ np = py::module_::import("numpy");
+  py::dict d = table_columns(t);
+  for (const auto& c : t.columns())
+    if (c.type == starsim::io::ColumnType::Text)
+      d[c.name.c_str()] = np.attr("array")(d[c.name.c_str()], py::arg("dtype") = "str");
+  return d;
+}
+
+// Everything of a result folder a notebook wants: tables (those the run
+// wrote from memory as they were, with units; any other CSV parsed), texts,
+// models, frames.
+py::dict read_folder(const fs::path& dir, bool images, const std::map<std::string, starsim::io::Table>& captured) {
   std::vector<fs::path> files;
   for (const auto& e : fs::recursive_directory_iterator(dir))
     if (e.is_regular_file()) files.push_back(fs::relative(e.path(), dir));
   std::sort(files.begin(), files.end());
-  py::dict tables, texts, models, frames;
+  py::dict tables, texts, models, frames, units;
   for (const auto& rel : files) {
     const std::string ext = rel.extension().string();
     const fs::path full = dir / rel;
     if (ext == ".csv") {
+      if (const auto it = captured.find(rel.generic_string()); it != captured.end()) {
+        tables[py::str(key_of(rel))] = captured_arrays(it->second);
+        py::dict u;
+        for (const auto& c : it->second.columns()) u[c.name.c_str()] = c.unit;
+        units[py::str(key_of(rel))] = u;
+        continue;
+      }
       tables[py::str(key_of(rel))] = table_arrays(starsim::io::CsvTable::parse(read_text(full), rel.generic_string()));
     } else if (ext == ".json") {
       const std::string text = read_text(full);
@@ -139,6 +161,7 @@ py::dict read_folder(const fs::path& dir, bool images) {
   }
   py::dict out;
   out["tables"] = tables;
+  out["units"] = units;
   out["texts"] = texts;
   out["models"] = models;
   out["images"] = frames;
@@ -337,6 +360,15 @@ void bind_experiments(py::module_& m) {
         } else {
           dir = out.cast<std::string>();  // run() passes os.fspath(out)
         }
+        // One run at a time keeps its tables (io::TableCapture); wait for
+        // another Python thread's run without holding the GIL.
+        static std::mutex one_run;
+        std::unique_lock<std::mutex> lock(one_run, std::defer_lock);
+        {
+          py::gil_scoped_release nogil;
+          lock.lock();
+        }
+        starsim::io::TableCapture capture;
         CallReport report(command, progress);
         std::string summary;
         {
@@ -349,7 +381,7 @@ void bind_experiments(py::module_& m) {
           }
         }
         report.finish();
-        py::dict result = read_folder(dir, images);
+        py::dict result = read_folder(dir, images, capture.take());
         result["command"] = command;
         result["summary"] = summary;
         result["out"] = out.is_none() ? py::object(py::none()) : py::object(py::str(dir));

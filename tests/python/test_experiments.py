@@ -66,6 +66,35 @@ def test_a_runs_folder_is_byte_identical_to_the_command_lines(cli, tmp_path, sou
     csvs = {k[:-4] for k in a if k.endswith(".csv")}
     assert set(r.arrays) == csvs
     assert all(k + ".json" in a for k in r.models)
+    # the tables from memory hold exactly what the command line wrote, typed, with units
+    assert set(r.units) <= csvs and (r.units or command == "render")  # render's truth.csv is read back
+    for name, units in r.units.items():
+        assert same_as_csv(r.arrays[name], a[name + ".csv"]), name
+        assert set(units) == set(r.arrays[name])
+
+
+def same_as_csv(table, data):
+    """True when every cell of `table` (numpy arrays by column) reads as the CSV's text."""
+    import csv
+    import io
+    rows = list(csv.reader(io.StringIO(data.decode())))
+    if [list(table)] != rows[:1]:
+        return False
+    for j, (col, values) in enumerate(table.items()):
+        texts = [row[j] for row in rows[1:]]
+        if len(texts) != len(values):
+            return False
+        for text, v in zip(texts, values):
+            if values.dtype.kind == "f":
+                w = float(text) if text not in ("", "nan") else float("nan")
+                if not (v == w or (np.isnan(v) and np.isnan(w))):
+                    return False
+            elif values.dtype.kind == "i":
+                if int(text) != v:
+                    return False
+            elif str(v) != text:
+                return False
+    return True
 
 
 def test_tables_are_dicts_of_typed_arrays_or_data_frames():
@@ -77,10 +106,12 @@ def test_tables_are_dicts_of_typed_arrays_or_data_frames():
     assert all(len(v) == n for v in m.values())
     steps = r.tables["runs/centre_x"]
     assert any(v.dtype == np.int64 for v in steps.values())  # the step index
+    assert r.units["runs/centre_x"]["true_x"] == "px" and r.units["metrics"]["run"] == ""
     assert "seed" in r.report.lower() or "Table" in r.report
     pd = pytest.importorskip("pandas")  # the set-up installs python3-pandas: not skipped in CI
     f = ps.run("microstep", tables="pandas").tables["metrics"]
     assert isinstance(f, pd.DataFrame) and list(f.columns) == list(m)
+    assert f.attrs["units"] == r.units["metrics"]
     assert np.array_equal(f["std_dx_before_px"].to_numpy(), m["std_dx_before_px"], equal_nan=True)
 
 

@@ -666,10 +666,10 @@ std::string write_outputs(const AttitudeMcScenario& s, const Models& models, con
   const auto [by_stars, vs_stars] = by_stars_table(res, models, main);
   const auto [by_limit, vs_limit] = by_limit_table(res, models, s.mc.mag_limits);
   const std::vector<experiments::PlotSeries> hist = error_histogram(res, models, summary, main);
-  io::write_text_atomic(out.path("attitudes.csv"), per_frame.to_csv());
-  io::write_text_atomic(out.path("summary.csv"), summary.to_csv());
-  io::write_text_atomic(out.path("by_stars.csv"), by_stars.to_csv());
-  io::write_text_atomic(out.path("by_mag_limit.csv"), by_limit.to_csv());
+  out.write_table("attitudes.csv", per_frame);
+  out.write_table("summary.csv", summary);
+  out.write_table("by_stars.csv", by_stars);
+  out.write_table("by_mag_limit.csv", by_limit);
   io::write_text_atomic(out.path("scenario.toml"), s.text);
   for (std::size_t mi = 1; mi < M; ++mi)
     if (mi != field_index)

@@ -394,10 +394,10 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
   const std::string report = report_markdown(spec, res, rows);
   const std::string progress_plot = progress_svg(spec, res), profiles_plot = profiles_svg(spec, res);
   const nlohmann::json j = calibrate_json(spec, res, rows);
-  io::write_text_atomic(out.path("parameters.csv"), params.to_csv());
-  io::write_text_atomic(out.path("targets.csv"), targets.to_csv());
-  io::write_text_atomic(out.path("progress.csv"), progress.to_csv());
-  io::write_text_atomic(out.path("directions.csv"), directions.to_csv());
+  out.write_table("parameters.csv", params);
+  out.write_table("targets.csv", targets);
+  out.write_table("progress.csv", progress);
+  out.write_table("directions.csv", directions);
   io::write_text_atomic(out.path("calibrate.json"), j.dump(2) + "\n");
   io::write_text_atomic(out.path("calibrated.toml"), calibrated_toml(spec, res, rows));
   io::write_text_atomic(out.path("calibration.toml"), spec.text);
@@ -405,7 +405,7 @@ std::string run_calibrate(const CalibrationSpec& spec, const std::string& out_di
   io::write_text_atomic(out.path("plots/progress.svg"), progress_plot);
   io::write_bytes_atomic(out.path("plots/progress.png"), io::svg_to_png(progress_plot));
   if (profiles.rows() > 0) {
-    io::write_text_atomic(out.path("profiles.csv"), profiles.to_csv());
+    out.write_table("profiles.csv", profiles);
     io::write_text_atomic(out.path("plots/profiles.svg"), profiles_plot);
     io::write_bytes_atomic(out.path("plots/profiles.png"), io::svg_to_png(profiles_plot));
   }

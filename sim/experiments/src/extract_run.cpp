@@ -258,7 +258,7 @@ std::string run_extract(const ExtractOptions& opt) {
     }
     const io::Table t = source_table(ex.sources, model ? &corr : nullptr);
     const std::string stem = stem_of(f);
-    io::write_text_atomic(dir.path(stem + ".sources.csv"), t.to_csv());
+    dir.write_table(stem + ".sources.csv", t);
     std::vector<io::FitsKeyword> keys = {
         {"FILENAME", 0, fs::path(f).filename().string(), "frame the sources were extracted from"},
         {"BACKGRND", ex.background.global_level, "", "[DN] global background (median of the mesh)"},
@@ -281,7 +281,7 @@ std::string run_extract(const ExtractOptions& opt) {
             << " DN -> " << (fs::path(opt.out_dir) / (stem + ".sources.csv")).string() << "\n";
   }
   opt.monitor.progress("frames", opt.frames.size(), opt.frames.size());
-  io::write_text_atomic(dir.path("frames.csv"), frames.to_csv());
+  dir.write_table("frames.csv", frames);
 
   io::write_text_atomic(dir.path("extract.json"), settings_json(opt).dump(2) + "\n");
   dir.commit();

@@ -656,13 +656,13 @@ std::string write_microstep_files(const MicrostepResults& r, io::OutputDir& out)
   // The result tables, each as CSV and all of them in tables.json (io::Table round trips).
   json tables = json::object();
   for (const Table& t : {table1_table(r), metrics_table(r), transfer_table(r), findings_table(r)}) {
-    io::write_text_atomic(out.path(t.name() + ".csv"), t.to_csv());
+    out.write_table(t.name() + ".csv", t);
     tables[t.name()] = t.to_json();
   }
   tables["positions"] = json::object();
   for (const auto& run : r.runs) {
     const Table t = positions_table(run);
-    io::write_text_atomic(out.path("runs/" + run.measured.spec.name + ".csv"), t.to_csv());
+    out.write_table("runs/" + run.measured.spec.name + ".csv", t);
     tables["positions"][run.measured.spec.name] = t.to_json();
   }
   io::write_text_atomic(out.path("tables.json"), tables.dump(1) + "\n");

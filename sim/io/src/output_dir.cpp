@@ -18,6 +18,7 @@
 #include <stdexcept>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include "common.h"
@@ -291,6 +292,34 @@ void OutputDir::release() noexcept {
 }
 
 OutputDir::~OutputDir() { release(); }
+
+namespace {
+std::mutex capture_mutex;
+std::map<std::string, Table>* capture = nullptr;
+}  // namespace
+
+TableCapture::TableCapture() {
+  const std::lock_guard<std::mutex> lock(capture_mutex);
+  if (capture) throw std::logic_error("TableCapture: one is already open");
+  capture = new std::map<std::string, Table>();
+}
+
+TableCapture::~TableCapture() {
+  const std::lock_guard<std::mutex> lock(capture_mutex);
+  delete capture;
+  capture = nullptr;
+}
+
+std::map<std::string, Table> TableCapture::take() {
+  const std::lock_guard<std::mutex> lock(capture_mutex);
+  return std::exchange(*capture, {});
+}
+
+void OutputDir::write_table(std::string_view relative, const Table& table) const {
+  write_text_atomic(path(relative), table.to_csv());
+  const std::lock_guard<std::mutex> lock(capture_mutex);
+  if (capture) (*capture)[fs::path(relative).lexically_normal().generic_string()] = table;
+}
 
 fs::path OutputDir::path(std::string_view relative) const {
   const fs::path rel = fs::path(relative).lexically_normal();

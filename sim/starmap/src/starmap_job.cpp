@@ -215,9 +215,9 @@ std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
     total_stars += r.stars;
     total_in += r.in;
   }
-  io::write_text_atomic(out.path("truth.csv"), truth.to_csv());
+  out.write_table("truth.csv", truth);
   io::write_text_atomic(out.path("truth.json"), truth.to_json().dump(1) + "\n");
-  io::write_text_atomic(out.path("attitude.csv"), attitude.to_csv());
+  out.write_table("attitude.csv", attitude);
   io::write_text_atomic(out.path("attitude.json"), attitude.to_json().dump(1) + "\n");
   io::write_text_atomic(out.path("scenario.toml"), s.base.text);
   out.commit();

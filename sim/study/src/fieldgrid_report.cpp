@@ -224,12 +224,12 @@ std::string fieldgrid_markdown(const FieldGridResults& r) {
 std::string write_fieldgrid_files(const FieldGridResults& r, io::OutputDir& out) {
   const auto& s = r.scenario;
   const GridMetric M = detail::headline_metric(s);
-  io::write_text_atomic(out.path("cells.csv"), cells_table(r).to_csv());
-  io::write_text_atomic(out.path("summary.csv"), summary_table(r).to_csv());
+  out.write_table("cells.csv", cells_table(r));
+  out.write_table("summary.csv", summary_table(r));
   io::Table f("findings", {{"kind", "", io::ColumnType::Text}, {"axis", "", io::ColumnType::Text},
                            {"text", "", io::ColumnType::Text}});
   for (const auto& x : r.findings) f.add_row({x.kind, x.axis, x.text});
-  io::write_text_atomic(out.path("findings.csv"), f.to_csv());
+  out.write_table("findings.csv", f);
   io::write_text_atomic(out.path("scenario.toml"), s.ms.base.text);
   // Maps of every policy, method, metric and axis; heat maps of the headline metric.
   for (Axis a : {Axis::X, Axis::Y}) {

@@ -264,7 +264,7 @@ void write_sweep_files(const SweepPlan& plan, const SweepResults& r, io::OutputD
   const std::string md = sweep_markdown(plan, r);
   io::write_text_atomic(out.path("summary.md"), md);
   for (const Table* t : {&r.points, &r.raw, &r.results, &r.findings})
-    io::write_text_atomic(out.path(t->name() + ".csv"), t->to_csv());
+    out.write_table(t->name() + ".csv", *t);
   nlohmann::json j{{"points", r.points.to_json()},
                    {"results", r.results.to_json()},
                    {"findings", r.findings.to_json()},

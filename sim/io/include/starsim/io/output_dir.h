@@ -34,10 +34,13 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "starsim/io/table.h"
 
 namespace starsim::io {
 
@@ -74,6 +77,9 @@ class OutputDir {
   // commit(). `relative` may contain sub-folders (created in staging) but no
   // "..", and must not be absolute (std::invalid_argument otherwise).
   std::filesystem::path path(std::string_view relative) const;
+  // Writes `table` as CSV to path(relative), atomically; while a
+  // TableCapture is open the table is also kept in memory, by `relative`.
+  void write_table(std::string_view relative, const Table& table) const;
 
   // Writes the manifest and puts the staged run in place of the target
   // (see above). Callable once.
@@ -90,6 +96,21 @@ class OutputDir {
   Live* live_ = nullptr;
   bool committed_ = false;
   void release() noexcept;
+};
+
+// The result tables of runs, in memory: while one is open, every table a run
+// writes with OutputDir::write_table is also kept here, typed and with its
+// units, by its path in the folder ("summary.csv", "runs/centre_x.csv").
+// pystarsim.run returns them without reading CSV back. One at a time
+// (std::logic_error otherwise); thread-safe (runs write from any thread).
+class TableCapture {
+ public:
+  TableCapture();
+  ~TableCapture();
+  TableCapture(const TableCapture&) = delete;
+  TableCapture& operator=(const TableCapture&) = delete;
+  // The tables kept so far (the capture is left empty).
+  std::map<std::string, Table> take();
 };
 
 // Removes the staging folders and locks of every live OutputDir (a run being

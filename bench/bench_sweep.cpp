@@ -11,6 +11,9 @@
 //   bare     the same 1000 experiments, compute_microstep on pre-loaded
 //            scenarios in the same parallel loop, nothing else: the run itself.
 //            Overhead per point = (sweep - bare) / points. Target: <= 2 ms.
+//   inline   the same sweep on the base with its sensor's sections written
+//            out (no `sensor` key): what naming the sensor costs (issue 24:
+//            within 5% of the sweep before the change), by wall and CPU time.
 //   process  the reference: the same points as `starsim microstep BASE --set ...`
 //            (BASE: the paper scenario reduced to centre_x, written by the
 //            benchmark), one process at a time with its full report (what a
@@ -28,6 +31,7 @@
 #include <fstream>
 #include <functional>
 #include <memory>
+#include <sys/resource.h>
 #include <unistd.h>
 #include <string>
 
@@ -50,6 +54,22 @@ double seconds_of(const std::function<void()>& f) {
   const auto t0 = std::chrono::steady_clock::now();
   f();
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double cpu_seconds() {  // every thread of the process
+  rusage u{};
+  ::getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+// The sweep file's plan and run into DIR/NAME; wall and CPU seconds.
+std::pair<double, double> timed_sweep(const fs::path& file, const fs::path& out) {
+  const double c0 = cpu_seconds();
+  const double wall = seconds_of([&] {
+    const auto plan = study::plan_sweep(study::load_sweep(file.string()));
+    (void)study::run_sweep(plan, out.string());
+  });
+  return {wall, cpu_seconds() - c0};
 }
 
 }  // namespace
@@ -100,6 +120,11 @@ int main(int argc, char** argv) {
     });
   });
 
+  // What naming the sensor costs: the same sweep on the base written out, the
+  // named one again right after it (alternating cancels drift of a shared machine).
+  const auto inline_time = timed_sweep(dir / "sweep_inline.toml", dir / "out_inline");
+  const auto named_time = timed_sweep(dir / "sweep.toml", dir / "out_named");
+
   // The reference: one `starsim microstep` process per point, one at a time.
   const int k = std::min(reference, points);
   const double t_proc = seconds_of([&] {
@@ -122,6 +147,18 @@ int main(int argc, char** argv) {
   std::printf("  process  %8.2f s  for %d points (%.1f ms each; scaled to %d: %.1f s)\n", t_proc, k, t_proc / k * 1e3,
               points, t_proc_all);
   std::printf("  ratio    process / sweep = %.1fx\n", t_proc_all / t_sweep);
+  const double r_wall = named_time.first / inline_time.first, r_cpu = named_time.second / inline_time.second;
+  std::printf("  sensor   named %.2f s wall %.2f s CPU, inline %.2f s wall %.2f s CPU: named / inline = %.3f wall, "
+              "%.3f CPU   target <= 1.05  %s\n",
+              named_time.first, named_time.second, inline_time.first, inline_time.second, r_wall, r_cpu,
+              r_cpu <= 1.05 ? "PASS" : "MISS");
+  auto text_of = [](const fs::path& p) {
+    std::ifstream in(p);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  std::printf("  sanity   results.csv of the named and the inline sweep: %s\n",
+              text_of(dir / "out_named/results.csv") == text_of(dir / "out_inline/results.csv") ? "identical"
+                                                                                                 : "DIFFERENT");
   // Sanity: a sweep task's std(DX) is the bare experiment's, bit for bit.
   const auto t0 = study::run_task(plan, plan.tasks.front());
   const double sweep_first = t0.metrics.real(0, t0.metrics.column("std_dx"));

@@ -2,8 +2,10 @@
 // The benchmark sweep of issue 7, shared by bench_sweep and bench_shard:
 // DIR/base.toml is the paper scenario reduced to its run centre_x (95
 // positions x 15 frames of 32 x 32; the y reference and the Table 1 rows that
-// name other runs removed), DIR/sweep.toml sweeps its read noise over
-// `points` values from 10 to 60 e-.
+// name other runs, and their reference figures, removed), DIR/sweep.toml sweeps its read noise over
+// `points` values from 10 to 60 e-. The base names its sensor (builtin:hu2017);
+// DIR/base_inline.toml is the same scenario with the sensor's sections written
+// out (no `sensor` key), swept by DIR/sweep_inline.toml: the sensor's cost.
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -11,6 +13,7 @@
 #include "starsim/experiments/microstep_scenario.h"
 #include "starsim/scene/overrides.h"
 #include "starsim/scene/param_table.h"
+#include "starsim/scene/scenario.h"
 
 namespace starsim::bench {
 
@@ -24,10 +27,20 @@ inline void write_bench_sweep(const std::filesystem::path& dir, int points, doub
   doc["compensation"].as_table()->erase("reference_y");
   doc["report"].as_table()->erase("table1_edge");
   doc["report"].as_table()->erase("table1_diagonal");
+  if (toml::table* ref = doc["report"]["reference"].as_table()) {  // the seed's rows of the runs left out
+    ref->erase("edge");
+    ref->erase("diagonal");
+  }
   std::ofstream(dir / "base.toml") << scene::to_toml_text(doc);
-  std::ofstream f(dir / "sweep.toml");
-  f << "[sweep]\ntitle = \"bench\"\nbase = \"base.toml\"\n"
-    << "[[sweep.axis]]\nkey = \"detector.read_noise_e\"\nlinspace = [" << lo << ", " << hi << ", " << points << "]\n";
+  toml::table inline_doc = scene::make_document(scene::to_toml_text(doc), "base", {}).root;
+  inline_doc.erase("sensor");
+  std::ofstream(dir / "base_inline.toml") << scene::to_toml_text(inline_doc);
+  for (const char* name : {"", "_inline"}) {
+    std::ofstream f(dir / ("sweep" + std::string(name) + ".toml"));
+    f << "[sweep]\ntitle = \"bench\"\nbase = \"base" << name << ".toml\"\n"
+      << "[[sweep.axis]]\nkey = \"detector.read_noise_e\"\nlinspace = [" << lo << ", " << hi << ", " << points
+      << "]\n";
+  }
 }
 
 }  // namespace starsim::bench

@@ -145,3 +145,14 @@ def test_an_unknown_sensor_is_an_input_error_at_the_sensor_key():
     s = ps.Scenario.from_toml('sensor = "builtin:nope"\n' + GOOD, name="s.toml")
     with pytest.raises(ps.InputError, match=r"s.toml:1: key 'sensor': 'builtin:nope' is not a built-in sensor"):
         ps.Scene(s)
+
+
+def test_one_gain_convention_electrons_per_dn_across_the_module():
+    scene = ps.Scene(ps.Scenario.from_toml(GOOD.replace("adc_bits = 12", "adc_bits = 12\ngain_e_per_dn = 4.0")))
+    noise = scene.noise_model
+    assert noise["gain_e_per_dn"] == 4.0 and "gain_dn_per_e" not in noise
+    assert scene.detector.noise_model["gain_e_per_dn"] == 4.0
+    c = ps.Centroider("cog", noise=noise)  # the centroiders take the same key
+    assert c is not None
+    with pytest.raises(ps.ParamError, match="gain_e_per_dn"):
+        ps.Centroider("cog", noise={**noise, "gain_e_per_dn": 0.0})

@@ -76,6 +76,39 @@ io::Table attitude_table() {
                                         {"sip_max_residual_px", "px", ColumnType::Real}});
 }
 
+// One frame's metadata: the run's, plus its attitude (ICRS -> camera,
+// Hamilton, scalar first, in every format), time, WCS, the sensor the
+// scenario names and the camera's plate.
+io::FrameMeta frame_meta(const io::FrameMeta& run, int k, const StarmapFrame& f, const Wcs& wcs,
+                         const StarmapScenario& s, const optics::Camera& cam, double bias_dn) {
+  io::FrameMeta m = run;
+  m.frame = k;
+  const sky::Quaternion q = f.attitude.quaternion();
+  const double qv[4] = {q.w, q.x, q.y, q.z};
+  for (int i = 0; i < 4; ++i) {
+    char v[40];
+    std::snprintf(v, sizeof v, "%.17g", qv[i]);
+    m.extras[std::string("attitude_q") + "wxyz"[i]] = v;
+  }
+  m.extras["date_obs"] = f.date_obs;
+  m.keywords = wcs.keywords;
+  m.keywords.push_back({"DATE-OBS", 0.0, f.date_obs, "UTC start of the exposure", false});
+  m.keywords.push_back({"MJD-OBS", f.mjd_obs, "", "[d] MJD (UTC) start of the exposure", false});
+  if (const std::string& sensor = s.base.sensor.name; !sensor.empty()) {  // scene/sensor.h
+    const std::string shown = sensor.size() <= 68 ? sensor : std::filesystem::path(sensor).filename().string();
+    m.keywords.push_back({"INSTRUME", 0.0, shown.substr(0, 68), "the starsim sensor (scenario key sensor)", false});
+    m.extras["sensor"] = sensor;
+  }
+  if (s.base.camera.pixel_pitch_m) {
+    const double pitch_um = *s.base.camera.pixel_pitch_m * 1e6;
+    m.keywords.push_back({"FOCALLEN", cam.focal_length_px() * pitch_um * 1e-3, "", "[mm] focal length", false});
+    m.keywords.push_back({"XPIXSZ", pitch_um, "", "[um] pixel size along x", false});
+    m.keywords.push_back({"YPIXSZ", pitch_um, "", "[um] pixel size along y", false});
+  }
+  m.keywords.push_back({"BIAS", bias_dn, "", "[ADU] bias (offset) of every pixel", false});
+  return m;
+}
+
 }  // namespace
 
 std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
@@ -140,33 +173,9 @@ std::string run_starmap(const StarmapScenario& s, const StarmapOptions& opt) {
       opt.monitor.warning(render::frame_file_name(k, "") + ": the SIP fit of the camera's distortion leaves up to " +
                           std::to_string(wcs.sip_max_residual_px) + " px (order 9)");
 
-    io::FrameMeta m = meta;
-    m.frame = k;
+    const io::FrameMeta m = frame_meta(meta, k, f, wcs, s, cam, dp.adc.bias_dn);
     const sky::Quaternion q = f.attitude.quaternion();
     const sky::Pointing pt = f.attitude.pointing();
-    // The attitude (ICRS -> camera, Hamilton, scalar first) in every format.
-    const double qv[4] = {q.w, q.x, q.y, q.z};
-    for (int i = 0; i < 4; ++i) {
-      char v[40];
-      std::snprintf(v, sizeof v, "%.17g", qv[i]);
-      m.extras[std::string("attitude_q") + "wxyz"[i]] = v;
-    }
-    m.extras["date_obs"] = f.date_obs;
-    m.keywords = wcs.keywords;
-    m.keywords.push_back({"DATE-OBS", 0.0, f.date_obs, "UTC start of the exposure", false});
-    m.keywords.push_back({"MJD-OBS", f.mjd_obs, "", "[d] MJD (UTC) start of the exposure", false});
-    if (const std::string& sensor = s.base.sensor.name; !sensor.empty()) {  // the sensor it names (scene/sensor.h)
-      const std::string shown = sensor.size() <= 68 ? sensor : std::filesystem::path(sensor).filename().string();
-      m.keywords.push_back({"INSTRUME", 0.0, shown.substr(0, 68), "the starsim sensor (scenario key sensor)", false});
-      m.extras["sensor"] = sensor;
-    }
-    if (s.base.camera.pixel_pitch_m) {
-      const double pitch_um = *s.base.camera.pixel_pitch_m * 1e6;
-      m.keywords.push_back({"FOCALLEN", cam.focal_length_px() * pitch_um * 1e-3, "", "[mm] focal length", false});
-      m.keywords.push_back({"XPIXSZ", pitch_um, "", "[um] pixel size along x", false});
-      m.keywords.push_back({"YPIXSZ", pitch_um, "", "[um] pixel size along y", false});
-    }
-    m.keywords.push_back({"BIAS", dp.adc.bias_dn, "", "[ADU] bias (offset) of every pixel", false});
 
     std::vector<io::Channel> channels;
     for (const auto& fmt : formats) {

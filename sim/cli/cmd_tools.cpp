@@ -1,11 +1,12 @@
-// The commands on given data (a camera's or starsim's): extract, compensate
-// (command.h).
+// The commands on given data (a camera's or starsim's): extract, compensate;
+// and sensors, the built-in sensors (command.h).
 #include <iostream>
 #include <memory>
 
 #include "command.h"
 #include "starsim/experiments/compensate.h"
 #include "starsim/experiments/extract_run.h"
+#include "starsim/scene/sensor.h"
 
 namespace starsim::cli {
 
@@ -100,6 +101,30 @@ const Registrar compensate{
          if (c.out.empty()) std::cout << text;  // the table itself: printed even with -q
          else c.console->out(text);
          return 0;
+       };
+     }}};
+
+const Registrar sensors{
+    {.name = "sensors",
+     .help = "list the built-in sensors a scenario names with sensor = \"builtin:NAME\", or print one's TOML",
+     .order = 120,
+     .takes = 0,
+     .declare = [](CLI::App& a) {
+       auto name = std::make_shared<std::string>();
+       a.add_option("sensor", *name, "a built-in sensor (builtin:NAME): print its TOML");
+       return [name](Common&) {
+         const auto& all = scene::builtin_sensors();
+         if (name->empty()) {
+           for (const auto& b : all) std::cout << "builtin:" << b.name << "  " << b.description << "\n";
+           return 0;
+         }
+         for (const auto& b : all)
+           if ("builtin:" + b.name == *name || b.name == *name) {
+             std::cout << b.text;
+             return 0;
+           }
+         throw InputError("sensors: '" + *name + "' is not a built-in sensor (there is " +
+                          scene::builtin_sensor_names() + ")");
        };
      }}};
 

@@ -243,3 +243,28 @@ TEST_CASE("microstep runs the embedded seed reproduction and compensate applies 
   CHECK_THAT(r.err, Contains("m.toml:5") && Contains("step_arcsek"));
   CHECK_FALSE(fs::exists(d / "mout"));
 }
+
+TEST_CASE("starsim sensors lists the built-in sensors and prints one's TOML, byte for byte", "[cli][sensor]") {
+  const fs::path dir = scratch("sensors");
+  auto out_of = [&](const std::string& args, int& rc) {
+    const std::string cmd = std::string(STARSIM_CLI) + " sensors " + args + " >" + (dir / "out.txt").string() +
+                            " 2>" + (dir / "err.txt").string();
+    const int st = std::system(cmd.c_str());
+    rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    std::ifstream in(dir / "out.txt");
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  int rc = -1;
+  CHECK_THAT(out_of("", rc), Contains("builtin:hu2017  the seed's star sensor"));
+  CHECK(rc == 0);
+  std::ifstream file(fs::path(STARSIM_SOURCE_DIR) / "scenarios" / "sensors" / "hu2017.toml");
+  std::ostringstream text;
+  text << file.rdbuf();
+  CHECK(out_of("builtin:hu2017", rc) == text.str());
+  CHECK(rc == 0);
+  const Run bad = run("sensors builtin:nope", dir);
+  CHECK(bad.rc == 2);
+  CHECK_THAT(bad.err, Contains("'builtin:nope' is not a built-in sensor (there is \"builtin:hu2017\")"));
+}

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <fstream>
+#include <regex>
 #include <string>
 
 #include "../scratch.h"
@@ -13,6 +14,8 @@
 #include "starsim/scene/scenario.h"
 #include "starsim/scene/sensor.h"
 #include "starsim/study/fieldgrid.h"
+#include "starsim/study/sweep.h"
+#include "starsim/study/sweep_run.h"
 
 using namespace starsim;
 using Catch::Matchers::Contains;
@@ -172,4 +175,26 @@ TEST_CASE("Every sensor shipped in scenarios/sensors/ is built in, byte for byte
     ++n;
   }
   CHECK(n == int(scene::builtin_sensors().size()));
+}
+
+TEST_CASE("A sweep over sensors loads each point on its own sensor, and its fingerprint holds their texts",
+          "[sensor][sweep]") {
+  static test::ScratchRoot root("sensor_sweep");
+  const auto dir = root.path();
+  std::string hu;
+  for (const auto& b : scene::builtin_sensors()) hu = b.text;
+  const std::string wide = std::regex_replace(hu, std::regex("sigma_px = 0\\.4724"), "sigma_px = 0.60");
+  write(dir / "wide.toml", wide);
+  const std::string sweep = "[sweep]\nbase = \"builtin:hu2017\"\nruns = [\"centre_x\"]\n[[sweep.axis]]\n"
+                            "key = \"sensor\"\nvalues = [\"builtin:hu2017\", \"wide.toml\"]\n";
+  const auto spec = study::parse_sweep(sweep, (dir / "s.toml").string(), dir.string());
+  const auto plan = study::plan_sweep(spec);
+  REQUIRE(plan.points.size() == 2);
+  CHECK(plan.points[0].scenario.base.psf.gaussian.sigma_x_px == 0.4724);
+  CHECK(plan.points[1].scenario.base.psf.gaussian.sigma_x_px == 0.60);
+  CHECK(plan.points[1].scenario.base.sensor.name == (dir / "wide.toml").string());  // the sweep file's folder
+  CHECK(plan.points[1].label == "sensor=wide.toml");
+  const std::string before = study::sweep_fingerprint(spec);
+  write(dir / "wide.toml", std::regex_replace(wide, std::regex("read_noise_e = 30.0"), "read_noise_e = 31.0"));
+  CHECK(study::sweep_fingerprint(study::parse_sweep(sweep, (dir / "s.toml").string(), dir.string())) != before);
 }

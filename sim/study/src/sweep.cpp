@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <limits>
 #include <set>
+#include <sstream>
 
 #include "starsim/core/error.h"
 #include "starsim/core/rng.h"
@@ -17,6 +18,23 @@
 namespace starsim::study {
 
 namespace {
+
+// A value of an axis over `sensor`, as "v = TOML string": a relative path is
+// the sweep file's (resolved against `dir`), not the base scenario's.
+std::string sensor_axis_value(const SweepAxis& a, const std::string& v, const std::string& dir) {
+  toml::table probe;
+  scene::apply_overrides(probe, {{"sensor", v}});
+  const auto name = probe["sensor"].value<std::string>();
+  if (!name || name->empty()) throw InputError(a.where + ": axis 'sensor' value " + v + ": must name a sensor");
+  std::string path = *name;
+  if (path.rfind("builtin:", 0) != 0 && std::filesystem::path(path).is_relative())
+    path = (std::filesystem::path(dir) / path).lexically_normal().string();
+  toml::table t;
+  t.insert("v", path);
+  std::ostringstream os;
+  os << t;
+  return os.str();
+}
 
 using scene::ParamTable;
 using io::round_trip;
@@ -202,6 +220,7 @@ SweepSpec parse_sweep_section(const ParamTable& root, const std::string& text, c
                               const std::string& dir, const std::vector<scene::Override>& overrides) {
   SweepSpec s;
   s.file = file;
+  s.dir = dir;
   s.text = text;
   s.overrides = overrides;
   if (!root.has_table("sweep")) root.fail("sweep", "a sweep file needs a [sweep] section");
@@ -246,6 +265,15 @@ SweepSpec parse_sweep_section(const ParamTable& root, const std::string& text, c
   for (const auto& a : axes) {
     s.axes.push_back(load_axis(a));
     if (!keys.insert(s.axes.back().key).second) a.fail("key", "the key '" + s.axes.back().key + "' is swept twice");
+  }
+  // An axis over sensors: their texts are part of what the points depend on.
+  for (const auto& a : s.axes) {
+    if (a.key != "sensor") continue;
+    for (const auto& v : a.values) {
+      const std::string name = toml::parse(sensor_axis_value(a, v, dir))["v"].value_or(std::string());
+      std::string file;
+      s.base_sensor_text += '\x1e' + scene::read_sensor_text(name, a.where, dir, file);
+    }
   }
   if (s.mode == SweepMode::Zip)
     for (std::size_t i = 1; i < axes.size(); ++i)
@@ -300,7 +328,7 @@ SweepPlan plan_sweep(const SweepSpec& spec, const std::function<bool(std::size_t
     for (std::size_t a = 0; a < spec.axes.size(); ++a) {
       const SweepAxis& ax = spec.axes[a];
       const std::string& v = ax.values[combos[p][a]];
-      ov.push_back({ax.key, v});
+      ov.push_back({ax.key, ax.key == "sensor" ? sensor_axis_value(ax, v, spec.dir).substr(4) : v});
       pt.key += (a ? ";" : "") + ax.key + "=" + v;
       pt.label += (a ? ", " : "") + ax.name() + "=" + ax.display(combos[p][a]);
     }

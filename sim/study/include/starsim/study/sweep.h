@@ -67,12 +67,13 @@ struct SweepAxis {
 
 struct SweepSpec {
   std::string file;        // the sweep file (for messages)
+  std::string dir;         // its folder (an axis over `sensor` resolves relative paths there)
   std::string text;        // its text
   std::string title;
   std::string base;        // as written: a path or "builtin:hu2017"
   std::string base_file;   // resolved path ("<builtin:hu2017>" for the embedded one)
   std::string base_text;   // the base scenario's text
-  std::string base_sensor_text;  // the text of the sensor it names ("" for none)
+  std::string base_sensor_text;  // the texts of the sensor it names and of those an axis over `sensor` names
   std::string base_dir;
   SweepMode mode = SweepMode::Grid;
   std::vector<SweepAxis> axes;

@@ -168,7 +168,9 @@ def test_studies():
 def test_progress():
     d = os.path.join(WORK, "progress")
     os.makedirs(d)
-    write(os.path.join(d, "s.toml"), SWEEP.format(frames=6, n=6))
+    # 40 frames per position: the tasks take over a second even on an idle
+    # machine, well past the 0.2 s the ETA waits for (6 took 0.2 s here).
+    write(os.path.join(d, "s.toml"), SWEEP.format(frames=40, n=6))
     rc, text = stderr_on_terminal([CLI, "sweep", "s.toml", "--out", "o"], d, 60)
     check(rc == 0, "progress: sweep on a terminal failed")
     check(re.search(r"tasks \d+/12", text) is not None, f"progress: no task count: {text[-200:]!r}")

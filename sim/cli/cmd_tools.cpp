@@ -113,16 +113,15 @@ const Registrar sensors{
        auto name = std::make_shared<std::string>();
        a.add_option("sensor", *name, "a built-in sensor (builtin:NAME): print its TOML");
        return [name](Common&) {
-         const auto& all = scene::builtin_sensors();
          if (name->empty()) {
-           for (const auto& b : all) std::cout << "builtin:" << b.name << "  " << b.description << "\n";
+           for (const auto& b : scene::builtin_sensors())
+             std::cout << "builtin:" << b.name << "  " << b.description << "\n";
            return 0;
          }
-         for (const auto& b : all)
-           if ("builtin:" + b.name == *name || b.name == *name) {
-             std::cout << b.text;
-             return 0;
-           }
+         if (const scene::BuiltinSensor* b = scene::find_builtin_sensor(*name)) {
+           std::cout << b->text;
+           return 0;
+         }
          throw InputError("sensors: '" + *name + "' is not a built-in sensor (there is " +
                           scene::builtin_sensor_names() + ")");
        };

@@ -14,6 +14,7 @@
 #include <list>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -295,19 +296,18 @@ OutputDir::~OutputDir() { release(); }
 
 namespace {
 std::mutex capture_mutex;
-std::map<std::string, Table>* capture = nullptr;
+std::optional<std::map<std::string, Table>> capture;
 }  // namespace
 
 TableCapture::TableCapture() {
   const std::lock_guard<std::mutex> lock(capture_mutex);
   if (capture) throw std::logic_error("TableCapture: one is already open");
-  capture = new std::map<std::string, Table>();
+  capture.emplace();
 }
 
 TableCapture::~TableCapture() {
   const std::lock_guard<std::mutex> lock(capture_mutex);
-  delete capture;
-  capture = nullptr;
+  capture.reset();
 }
 
 std::map<std::string, Table> TableCapture::take() {

@@ -412,7 +412,7 @@ Document make_document(const std::string& text, const std::string& file_name, co
   d.root = parse_toml(text, file_name);
   d.sensor_sections = merge_sensor(d.root, d.origins, file_name, base_dir, overrides);
   apply_overrides(d.root, overrides, d.origins);
-  if (!d.sensor_sections.empty() || d.root.contains("sensor")) {
+  if (d.root.contains("sensor")) {
     const std::string name = d.root["sensor"].value_or(std::string());
     d.text = to_toml_text(d.root, overrides.empty() ? "the scenario with its sensor (" + name + ") merged in"
                                                     : "the scenario with its sensor (" + name +
@@ -476,8 +476,8 @@ Scenario parse_scenario_tables(const ParamTable& t, const std::string& text, con
   Scenario s;
   s.file = file_name;
   s.text = text;
-  if (const auto name = t.opt_string("sensor")) s.sensor = describe_sensor(t.table(), t.where("sensor"), base_dir);
-  if (t.opt_strings("sensor_unset") && !s.sensor.name.size())  // applied by make_document (sensor.h)
+  if (t.opt_string("sensor")) s.sensor = describe_sensor(t.table(), t.where("sensor"), base_dir);
+  if (t.opt_strings("sensor_unset") && s.sensor.name.empty())  // applied by make_document (sensor.h)
     t.fail("sensor_unset", "removes keys of the sensor the scenario names: there is no `sensor` key");
   s.frame_where = t.sub("camera").where("width_px") + ": key 'camera.width_px'";
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <sstream>
 
@@ -172,6 +173,20 @@ const std::vector<BuiltinSensor>& builtin_sensors() {
   return s;
 }
 
+const BuiltinSensor* find_builtin_sensor(const std::string& name) {
+  const std::string short_name = name.rfind(kBuiltin, 0) == 0 ? name.substr(std::strlen(kBuiltin)) : name;
+  for (const auto& b : builtin_sensors())
+    if (b.name == short_name) return &b;
+  return nullptr;
+}
+
+std::string sensor_named_by(const std::string& value, const std::string& where) {
+  Override o{"sensor", value};
+  o.label = where;
+  std::string at;
+  return sensor_name(toml::table{}, where, {o}, at);
+}
+
 std::string builtin_sensor_names() {
   std::string s;
   for (const auto& b : builtin_sensors()) s += (s.empty() ? "\"" : ", \"") + std::string(kBuiltin) + b.name + "\"";
@@ -196,14 +211,12 @@ std::string read_sensor_text(const std::string& name, const std::string& where, 
                              std::string& file) {
   std::string text;
   if (name.rfind(kBuiltin, 0) == 0) {
-    const std::string short_name = name.substr(std::char_traits<char>::length(kBuiltin));
-    const auto& all = builtin_sensors();
-    const auto it = std::find_if(all.begin(), all.end(), [&](const BuiltinSensor& b) { return b.name == short_name; });
-    if (it == all.end())
+    const BuiltinSensor* b = find_builtin_sensor(name);
+    if (!b)
       throw InputError(where + ": key 'sensor': '" + name + "' is not a built-in sensor (there is " +
                        builtin_sensor_names() + ")");
     file = "<" + name + ">";
-    text = it->text;
+    text = b->text;
   } else {
     std::filesystem::path p(name);
     if (p.is_relative()) p = std::filesystem::path(base_dir) / p;

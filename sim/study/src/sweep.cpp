@@ -19,20 +19,19 @@ namespace starsim::study {
 
 namespace {
 
-// A value of an axis over `sensor`, as "v = TOML string": a relative path is
-// the sweep file's (resolved against `dir`), not the base scenario's.
-std::string sensor_axis_value(const SweepAxis& a, const std::string& v, const std::string& dir) {
-  toml::table probe;
-  scene::apply_overrides(probe, {{"sensor", v}});
-  const auto name = probe["sensor"].value<std::string>();
-  if (!name || name->empty()) throw InputError(a.where + ": axis 'sensor' value " + v + ": must name a sensor");
-  std::string path = *name;
+// The sensor a value of an axis over `sensor` names: a relative path is the
+// sweep file's (resolved against `dir`), not the base scenario's.
+std::string sensor_axis_path(const SweepAxis& a, const std::string& v, const std::string& dir) {
+  std::string path = scene::sensor_named_by(v, a.where + ": axis 'sensor' value " + v);
   if (path.rfind("builtin:", 0) != 0 && std::filesystem::path(path).is_relative())
     path = (std::filesystem::path(dir) / path).lexically_normal().string();
-  toml::table t;
-  t.insert("v", path);
+  return path;
+}
+
+// `s` as a TOML string value (an override's value text).
+std::string toml_string(const std::string& s) {
   std::ostringstream os;
-  os << t;
+  os << toml::value<std::string>(s);
   return os.str();
 }
 
@@ -270,9 +269,8 @@ SweepSpec parse_sweep_section(const ParamTable& root, const std::string& text, c
   for (const auto& a : s.axes) {
     if (a.key != "sensor") continue;
     for (const auto& v : a.values) {
-      const std::string name = toml::parse(sensor_axis_value(a, v, dir))["v"].value_or(std::string());
       std::string file;
-      s.base_sensor_text += '\x1e' + scene::read_sensor_text(name, a.where, dir, file);
+      s.base_sensor_text += '\x1e' + scene::read_sensor_text(sensor_axis_path(a, v, dir), a.where, dir, file);
     }
   }
   if (s.mode == SweepMode::Zip)
@@ -328,7 +326,7 @@ SweepPlan plan_sweep(const SweepSpec& spec, const std::function<bool(std::size_t
     for (std::size_t a = 0; a < spec.axes.size(); ++a) {
       const SweepAxis& ax = spec.axes[a];
       const std::string& v = ax.values[combos[p][a]];
-      ov.push_back({ax.key, ax.key == "sensor" ? sensor_axis_value(ax, v, spec.dir).substr(4) : v});
+      ov.push_back({ax.key, ax.key == "sensor" ? toml_string(sensor_axis_path(ax, v, spec.dir)) : v});
       pt.key += (a ? ";" : "") + ax.key + "=" + v;
       pt.label += (a ? ", " : "") + ax.name() + "=" + ax.display(combos[p][a]);
     }

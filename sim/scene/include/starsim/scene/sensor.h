@@ -36,6 +36,8 @@ struct BuiltinSensor {
   std::string description;  // its `description`
 };
 const std::vector<BuiltinSensor>& builtin_sensors();
+// The built-in sensor "builtin:NAME" (or NAME) names; nullptr when none.
+const BuiltinSensor* find_builtin_sensor(const std::string& name);
 // "\"builtin:hu2017\"" (", " between several), for messages and --help.
 std::string builtin_sensor_names();
 
@@ -65,6 +67,10 @@ std::string read_sensor_text(const std::string& name, const std::string& where, 
 // what fingerprints of a study hash beside the scenario's own text.
 std::string named_sensor_text(const std::string& scenario_text, const std::string& file_name,
                               const std::string& base_dir);
+
+// The sensor a `--set sensor=VALUE` value names (VALUE a TOML string or a
+// bare word); InputError at `where` when it names none.
+std::string sensor_named_by(const std::string& value, const std::string& where);
 
 // Resolves the top-level `sensor` key of `doc` (the value an override in
 // `overrides` gives it wins over the file's): merges the sensor's tables
